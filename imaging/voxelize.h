@@ -195,9 +195,10 @@ inline bool bondExtent(const LatticeBond& b, double lo[3], double hi[3], double*
 // A row may hold up to three runs (the cylinder's interval minus the two sphere intervals).
 // Per row the candidate interval comes from the slab (Eqs. 7-8 narrowed to the part outside the
 // spheres, see bondExtent) and the line/cylinder intersection (Eq. 9); each candidate is then tested
-// with the expressions of inBond, with the row's invariant terms hoisted.
+// with the expressions of inBond, with the row's invariant terms hoisted. The reference form of
+// forEachBondRun below (O(voxels) per bond); tests compare the two.
 template <class F>
-void forEachBondRun(const VoxelBox& clip, const LatticeBond& b, F&& f) {
+void forEachBondRunScan(const VoxelBox& clip, const LatticeBond& b, F&& f) {
   using namespace voxdetail;
   double lo[3], hi[3], sLo, sHi;
   if (!bondExtent(b, lo, hi, &sLo, &sHi)) return;
@@ -256,6 +257,94 @@ void forEachBondRun(const VoxelBox& clip, const LatticeBond& b, F&& f) {
         }
       }
       if (run >= 0) f(j, k, run, i1);
+    }
+  }
+}
+
+// Row runs of a bond's voxels in O(1) predicate tests per row (the one the library uses):
+// the same candidate window as forEachBondRunScan, but only the run ends are searched. Along a
+// row, Eqs. 7 and 8 are linear and Eq. 9 is a convex quadratic in x, so together they accept one
+// interval, found by testing inwards from the window's ends; Eqs. 10 and 11 remove the two sphere
+// intervals, whose ends are exact integer half-widths (voxdetail::maxHalfWidth). All terms are the
+// same exact expressions as inBond's, so the runs equal forEachBondRunScan's run for run
+// (tests/imaging/test_bond_runs.cpp checks this, and against inBond, on random bonds). Valid at
+// negative lattice indices too.
+template <class F>
+void forEachBondRun(const VoxelBox& clip, const LatticeBond& b, F&& f) {
+  using namespace voxdetail;
+  double lo[3], hi[3], sLo, sHi;
+  if (!bondExtent(b, lo, hi, &sLo, &sHi)) return;
+  const double ex = b.c2[0] - b.c1[0], ey = b.c2[1] - b.c1[1], ez = b.c2[2] - b.c1[2];
+  const double ee = ex * ex + ey * ey + ez * ez;
+  const double rbee = b.rbsq * ee;
+  const double A = ey * ey + ez * ez;
+  const double invEx = ex != 0.0 ? 1.0 / ex : 0.0, invA = A > 0.0 ? 1.0 / A : 0.0;
+  const int k0 = clampIndex(lo[2], clip.lo[2], clip.hi[2]), k1 = clampIndex(hi[2] + 1, clip.lo[2], clip.hi[2]);
+  const int j0 = clampIndex(lo[1], clip.lo[1], clip.hi[1]), j1 = clampIndex(hi[1] + 1, clip.lo[1], clip.hi[1]);
+  const double inf = std::numeric_limits<double>::infinity();
+  const double bigCap = 1e15;
+  for (int k = k0; k < k1; ++k) {
+    const double dz = k - b.c1[2], dz2 = k - b.c2[2];
+    for (int j = j0; j < j1; ++j) {
+      const double dy = j - b.c1[1], dy2 = j - b.c2[1];
+      const double g1 = dy * ey + dz * ez;
+      // candidate window: exactly as forEachBondRunScan
+      double tl = -inf, th = inf;
+      if (ex != 0.0) {
+        const double a1 = (sLo - g1) * invEx, a2 = (sHi - g1) * invEx;
+        tl = std::min(a1, a2);
+        th = std::max(a1, a2);
+      } else if (g1 < sLo || g1 > sHi) {
+        continue;
+      }
+      const double q1 = dy * dy + dz * dz;
+      const double B = -ex * g1;
+      const double C = q1 * ee - g1 * g1 - rbee;
+      const double tol = 1e-10 * (B * B + A * (q1 * ee + g1 * g1 + rbee)) + 1e-300;
+      if (A > 0.0) {
+        const double disc = B * B - A * C;
+        if (disc < -tol) continue;
+        const double sq = std::sqrt(std::max(disc, 0.0));
+        tl = std::max(tl, (-B - sq) * invA);
+        th = std::min(th, (-B + sq) * invA);
+      } else if (C > 1e-10 * (q1 * ee + rbee) + 1e-300) {
+        continue;
+      }
+      if (!(tl <= th + 1.0)) continue;
+      const int i0 = clampIndex(std::floor(b.c1[0] + tl) - 1, clip.lo[0], clip.hi[0]);
+      const int i1 = clampIndex(std::ceil(b.c1[0] + th) + 2, clip.lo[0], clip.hi[0]);
+      // Eqs. 7-9 accept an interval of the window: search its ends
+      auto cyl = [&](int i) {
+        const double dx = i - b.c1[0];
+        const double de = dx * ex + g1, n1 = dx * dx + q1;
+        return (de >= 0.0) & (de <= ee) & (n1 * ee - de * de <= rbee);
+      };
+      int a = i0;
+      while (a < i1 && !cyl(a)) ++a;
+      if (a >= i1) continue;
+      int z = i1 - 1;
+      while (z > a && !cyl(z)) --z;
+      // Eqs. 10-11: remove the sphere intervals [c - h, c + h] (|dx| <= h  <=>  n <= r^2)
+      const double q2 = dy2 * dy2 + dz2 * dz2;
+      const double h1 = maxHalfWidth(q1, b.r1sq, bigCap), h2 = maxHalfWidth(q2, b.r2sq, bigCap);
+      double s[2][2];
+      int ns = 0;
+      if (h1 >= 0) s[ns][0] = b.c1[0] - h1, s[ns][1] = b.c1[0] + h1, ++ns;
+      if (h2 >= 0) s[ns][0] = b.c2[0] - h2, s[ns][1] = b.c2[0] + h2, ++ns;
+      if (ns == 2) {
+        if (s[1][0] < s[0][0]) std::swap(s[0], s[1]);
+        if (s[1][0] <= s[0][1] + 1) {  // overlapping or touching: one excluded interval
+          s[0][1] = std::max(s[0][1], s[1][1]);
+          ns = 1;
+        }
+      }
+      double from = a;
+      for (int q = 0; q < ns && from <= z; ++q) {
+        if (s[q][1] < from) continue;
+        if (s[q][0] > from) f(j, k, int(from), int(std::min(s[q][0] - 1, double(z))) + 1);
+        from = std::max(from, s[q][1] + 1);
+      }
+      if (from <= z) f(j, k, int(from), z + 1);
     }
   }
 }

@@ -13,6 +13,7 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "imaging/morphology.h"
+#include "imaging/voxelize.h"
 
 namespace pbpm {
 namespace {
@@ -388,12 +389,27 @@ BitMask Hull::mask(const GridGeometry& g, Progress* progress) const {
   BitMask m(g);
   const int ny = g.dims[1], nz = g.dims[2], nx = g.dims[0];
   if (progress) progress->stage("hull mask", std::uint64_t(nz));
+  // grid hull: coarse interval and weight of every fine column, the same for all rows
+  std::vector<int> colI(nx > 0 ? nx : 1, 0);
+  std::vector<double> colW(nx > 0 ? nx : 1, 0.0);
+  int xa = 0, xb = -1;  // fine columns inside the box of the inside
+  if (kind_ == Kind::Grid) {
+    for (int i = 0; i < nx; ++i) {
+      const double x = g.origin[0] + i * g.voxel_size;
+      const double u = (x - grid_.origin[0]) / grid_.voxel_size;
+      colI[i] = std::clamp(int(std::floor(u)), 0, grid_.dims[0] - 2);
+      colW[i] = std::clamp(u - colI[i], 0.0, 1.0);
+    }
+    xa = std::max(0, int(std::floor((lo_[0] - g.origin[0]) / g.voxel_size)));
+    xb = std::min(nx - 1, int(std::ceil((hi_[0] - g.origin[0]) / g.voxel_size)));
+  }
   tbb::parallel_for(tbb::blocked_range<int>(0, nz, 1), [&](const auto& r) {
-    std::vector<double> line(std::size_t(kind_ == Kind::Grid ? grid_.dims[0] : 0));
+    std::vector<double> line(kind_ == Kind::Grid ? std::size_t(grid_.dims[0]) : 0);
     for (int k = r.begin(); k < r.end(); ++k) {
       for (int j = 0; j < ny; ++j) {
         const auto c = g.centre(0, j, k);
         if (c[1] < lo_[1] || c[1] > hi_[1] || c[2] < lo_[2] || c[2] > hi_[2]) continue;
+        if (kind_ == Kind::Grid && xa > xb) continue;
         std::uint64_t* row = m.row(j, k);
         if (kind_ == Kind::Cylinder) {
           // inside iff |z - cz| < L/2 and (x - cx)^2 < R^2 - (y - cy)^2; the analytic x-interval
@@ -410,19 +426,26 @@ BitMask Hull::mask(const GridGeometry& g, Progress* progress) const {
           }
           continue;
         }
-        // grid: bilinear in (y, z) once per row, then linear along x
-        double yz[3] = {0, c[1], c[2]};
-        for (std::size_t I = 0; I < line.size(); ++I) {
-          yz[0] = grid_.origin[0] + double(I) * grid_.voxel_size;
-          line[I] = trilinear(grid_, sd_, yz, nullptr);
-        }
-        for (int i = 0; i < nx; ++i) {
-          const double x = g.origin[0] + i * g.voxel_size;
-          if (x < lo_[0] || x > hi_[0]) continue;
-          const double u = (x - grid_.origin[0]) / grid_.voxel_size;
-          const int I = std::clamp(int(std::floor(u)), 0, grid_.dims[0] - 2);
-          const double w = u - I;
-          if (line[I] * (1 - w) + line[I + 1] * w > 0) row[i >> 6] |= std::uint64_t(1) << (i & 63);
+        // grid: bilinear in (y, z) once per row from the four node rows around it, then linear
+        // along x with per-column weights shared by all rows (exactly the trilinear interpolant)
+        const GridGeometry& n = grid_;
+        const double uy = (c[1] - n.origin[1]) / n.voxel_size, uz = (c[2] - n.origin[2]) / n.voxel_size;
+        const int J = std::clamp(int(std::floor(uy)), 0, n.dims[1] - 2), K = std::clamp(int(std::floor(uz)), 0, n.dims[2] - 2);
+        const double wy = std::clamp(uy - J, 0.0, 1.0), wz = std::clamp(uz - K, 0.0, 1.0);
+        const float* r00 = sd_.data() + n.index(0, J, K);
+        const float* r10 = sd_.data() + n.index(0, J + 1, K);
+        const float* r01 = sd_.data() + n.index(0, J, K + 1);
+        const float* r11 = sd_.data() + n.index(0, J + 1, K + 1);
+        for (int q = colI[xa]; q <= colI[xb] + 1; ++q)
+          line[q] = (double(r00[q]) * (1 - wy) + double(r10[q]) * wy) * (1 - wz) +
+                    (double(r01[q]) * (1 - wy) + double(r11[q]) * wy) * wz;
+        for (int w = xa >> 6; w <= xb >> 6; ++w) {
+          std::uint64_t bits = 0;
+          for (int i = std::max(xa, 64 * w); i <= std::min(xb, 64 * w + 63); ++i) {
+            const int I = colI[i];
+            bits |= std::uint64_t(line[I] * (1 - colW[i]) + line[I + 1] * colW[i] > 0) << (i & 63);
+          }
+          row[w] |= bits;
         }
       }
       if (progress) progress->advance();

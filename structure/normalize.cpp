@@ -65,13 +65,30 @@ NormalizeResult normalizeFlux(ParticlesView P, BondsView B, const std::vector<do
     if (capped) *capped = c;
     return r;
   };
+  // Counts of the previous evaluation are kept: only bonds whose radius changed are recounted
+  // (those at their caps stay put from one iteration to the next).
+  std::vector<std::uint32_t> counts;
+  std::vector<double> counted;  // the radii `counts` belong to
   auto evaluate = [&](const std::vector<double>& rad) {
     throwIfCancelled("flux normalization");
-    const BondsView bv{B.pair, rad.data(), m};
-    const std::vector<std::uint32_t> counts = bondVoxelCounts(g, P, bv, region, &particleMask);
+    std::vector<std::int64_t> subPair;
+    std::vector<double> subRad;
+    std::vector<std::size_t> which;
+    for (std::size_t b = 0; b < m; ++b)
+      if (counted.empty() || rad[b] != counted[b]) {
+        which.push_back(b);
+        subPair.push_back(B.pair[2 * b]);
+        subPair.push_back(B.pair[2 * b + 1]);
+        subRad.push_back(rad[b]);
+      }
+    const std::vector<std::uint32_t> sub =
+        bondVoxelCounts(g, P, BondsView{subPair.data(), subRad.data(), subRad.size()}, region, &particleMask);
+    counts.resize(m);
+    for (std::size_t q = 0; q < which.size(); ++q) counts[which[q]] = sub[q];
+    counted = rad;
     ++res.evaluations;
     if (progress) progress->advance();
-    return meanFluxFromCounts(P, bv, counts, res.regionVoxels);
+    return meanFluxFromCounts(P, BondsView{B.pair, rad.data(), m}, counts, res.regionVoxels);
   };
 
   if (progress) progress->stage("flux normalization", std::uint64_t(p.maxIterations) + 1);

@@ -20,7 +20,8 @@
 //    "approximately one for each direction", and the anisotropy is real: pores between pressed
 //    chips are flat sheets normal to z, so trimming removes more z-bonds. Mode Global: one factor
 //    lambda, chosen so that the mean of the three F_a is 1; the anisotropy is reported.
-//  - Iteration: exact flux evaluations (imaging/flux.h counts) and a secant step on log F_a against
+//  - Iteration: exact flux evaluations (the counts of imaging/flux.h bondVoxelCounts;
+//    bonds whose radius did not change keep their counts) and a secant step on log F_a against
 //    log lambda_a per axis (the diagonal of the Jacobian: F_a is dominated by the bonds along a);
 //    it stops when every |F_a - 1| <= tolerance (Global: |mean - 1|).
 //  - If the flux stays below 1 even with every bond at its cap, no admissible radius reaches it:

@@ -75,6 +75,12 @@ struct PairList {
     }
     anchor = x;
   }
+  // Marks the particles that may touch the wall before the next build (distance < limit).
+  std::vector<std::uint8_t> nearWall;
+  void markWall(const Hull& hull, const std::vector<double>& x, std::size_t n, double limit) {
+    nearWall.assign(n, 0);
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) { nearWall[i] = hull.distance(x.data() + 3 * i) < limit; });
+  }
 };
 
 // Reorders the particles along the cells of a grid (z, then y, then x; ties by index): neighbours
@@ -249,6 +255,7 @@ PackingResult packSpheres(const Hull& hull, const PackingParams& p, std::uint64_
     if (rebuild) {
       spatialSort(x, d);
       pl.build(x, n, dOut + skin);
+      pl.markWall(hull, x, n, 0.5 * dOut + 2 * skin);
       force.resize(3 * pl.first.size());
       pb.resize((pl.first.size() + kPB - 1) / kPB);
       rebuild = false;
@@ -289,32 +296,37 @@ PackingResult packSpheres(const Hull& hull, const PackingParams& p, std::uint64_
       ParticleBlock s{std::numeric_limits<double>::infinity(), 0, 0};
       for (std::size_t i = b * kQB; i < std::min(n, (b + 1) * kQB); ++i) {
         const double* xi = x.data() + 3 * i;
-        double mv[3] = {0, 0, 0};
+        double mx = 0, my = 0, mz = 0;
         for (std::uint32_t q = pl.incStart[i]; q < pl.incStart[i + 1]; ++q) {
           const std::uint32_t e = pl.inc[q];
           const double* f = force.data() + 3 * std::size_t(e >> 1);
-          const double sign = (e & 1u) ? -1.0 : 1.0;
-          for (int a = 0; a < 3; ++a) mv[a] += sign * f[a];
-        }
-        double g[3];
-        const double w = hull.distance(xi, g);
-        s.minWall = std::min(s.minWall, w);
-        s.wallOverlapMax = std::max(s.wallOverlapMax, r - w);
-        if (w < 0.5 * dOut) {
-          const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-          if (gl > 0) {
-            // the wall does not move: the particle takes the whole overlap
-            const double c = eps * (0.5 * dOut - w) / gl;
-            for (int a = 0; a < 3; ++a) mv[a] += c * g[a];
+          if (e & 1u) {
+            mx -= f[0], my -= f[1], mz -= f[2];
+          } else {
+            mx += f[0], my += f[1], mz += f[2];
           }
         }
-        double disp2 = 0;
-        for (int a = 0; a < 3; ++a) {
-          xn[3 * i + a] = xi[a] + mv[a];
-          const double e = xn[3 * i + a] - pl.anchor[3 * i + a];
-          disp2 += e * e;
+        // particles farther from the wall than d_out/2 + 2 skin at the list build cannot reach it
+        // before the next build: their wall term is zero and their distance is not needed
+        if (pl.nearWall[i]) {
+          double g[3];
+          const double w = hull.distance(xi, g);
+          s.minWall = std::min(s.minWall, w);
+          s.wallOverlapMax = std::max(s.wallOverlapMax, r - w);
+          if (w < 0.5 * dOut) {
+            const double gl = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+            if (gl > 0) {
+              // the wall does not move: the particle takes the whole overlap
+              const double c = eps * (0.5 * dOut - w) / gl;
+              mx += c * g[0], my += c * g[1], mz += c * g[2];
+            }
+          }
         }
-        s.disp2 = std::max(s.disp2, disp2);
+        double* xo = xn.data() + 3 * i;
+        xo[0] = xi[0] + mx, xo[1] = xi[1] + my, xo[2] = xi[2] + mz;
+        const double* an = pl.anchor.data() + 3 * i;
+        const double ex = xo[0] - an[0], ey = xo[1] - an[1], ez = xo[2] - an[2];
+        s.disp2 = std::max(s.disp2, ex * ex + ey * ey + ez * ez);
       }
       qb[b] = s;
     });

@@ -45,7 +45,8 @@ void validate(const BuildParams& p);
 struct BuildReport {
   struct Step {
     std::string name;
-    double seconds = 0;
+    double seconds = 0;     // wall clock
+    double cpuSeconds = 0;  // CPU time of the whole process (all threads) during the step
   };
   std::vector<Step> steps;  // in pipeline order
   std::string hull;         // Hull::describe()

@@ -11,6 +11,7 @@
 
 #include "common/error.h"
 #include "common/progress.h"
+#include "imaging/voxelize.h"
 #include "structure/interrupted.h"
 
 namespace pbpm {
@@ -19,121 +20,101 @@ namespace {
 constexpr int kBig = std::numeric_limits<int>::max() / 4;
 const VoxelBox kAll{{-kBig, -kBig, -kBig}, {kBig, kBig, kBig}};
 
-// Calls f(i, j, k, pore) for every voxel of bond b that counts: not a particle voxel, and inside
-// the volume unless outside voxels count as pore.
+// Calls f(key, pore) for every voxel of bond b that counts (not a particle voxel; inside the
+// volume unless outside voxels count as pore), where key = ||d||^2 |e|^2 - (d.e)^2 is the
+// left-hand side of Eq. 9 in Lagrange's form (rho^2 |e|^2, an exact integer for lattice points).
+// Along a row the key is a quadratic in x, so it is updated with two exact additions per voxel.
 template <class F>
-void forEachCountedVoxel(const BitMask& solid, const BitMask& particles, const LatticeBond& b, bool outsideIsPore, F&& f) {
+void forEachCountedKey(const BitMask& solid, const BitMask& particles, const LatticeBond& b, bool outsideIsPore, F&& f) {
   const GridGeometry& g = solid.geom;
+  const double ex = b.c2[0] - b.c1[0], ey = b.c2[1] - b.c1[1], ez = b.c2[2] - b.c1[2];
+  const double ee = ex * ex + ey * ey + ez * ez;
+  const double A = ee - ex * ex;
   forEachBondRun(kAll, b, [&](int j, int k, int i0, int i1) {
+    const double dy = j - b.c1[1], dz = k - b.c1[2];
+    const double g1 = dy * ey + dz * ez, q1 = dy * dy + dz * dz;
+    const double dx0 = i0 - b.c1[0];
+    double key = (dx0 * dx0 + q1) * ee - (dx0 * ex + g1) * (dx0 * ex + g1);
+    double inc = (2 * dx0 + 1) * A - 2 * ex * g1;
     const bool rowInside = j >= 0 && j < g.dims[1] && k >= 0 && k < g.dims[2];
     const std::uint64_t* sr = rowInside ? solid.row(j, k) : nullptr;
     const std::uint64_t* pr = rowInside ? particles.row(j, k) : nullptr;
-    for (int i = i0; i < i1; ++i) {
+    for (int i = i0; i < i1; ++i, key += inc, inc += 2 * A) {
       if (rowInside && i >= 0 && i < g.dims[0]) {
         if ((pr[i >> 6] >> (i & 63)) & 1u) continue;
-        f(i, j, k, !((sr[i >> 6] >> (i & 63)) & 1u));
+        f(std::max(key, 0.0), !((sr[i >> 6] >> (i & 63)) & 1u));
       } else if (outsideIsPore) {
-        f(i, j, k, true);
+        f(std::max(key, 0.0), true);
       }
     }
   });
-}
-
-// Exact squared axis distance times |e|^2 (the left-hand side of Eq. 9 in Lagrange's form).
-inline std::uint64_t axisKey(const LatticeBond& b, int i, int j, int k) {
-  const double ex = b.c2[0] - b.c1[0], ey = b.c2[1] - b.c1[1], ez = b.c2[2] - b.c1[2];
-  const double ee = ex * ex + ey * ey + ez * ez;
-  const double dx = i - b.c1[0], dy = j - b.c1[1], dz = k - b.c1[2];
-  const double de = dx * ex + (dy * ey + dz * ez);
-  const double v = latticeNorm2(dx, dy, dz) * ee - de * de;
-  return v > 0 ? std::uint64_t(v) : 0;
 }
 
 struct Scratch {
-  std::vector<std::uint64_t> keys;    // (key << 1) | pore
-  std::vector<std::uint64_t> sorted;  // keys grouped by bucket
-  std::vector<std::uint32_t> bucketStart, bucketPore, poreBelow, fill;
+  static constexpr int kBuckets = 512;
+  std::vector<std::uint64_t> keys;         // (key << 1) | pore, in enumeration order
+  std::vector<std::uint32_t> count, pore;  // per bucket
+  std::vector<std::uint64_t> minKey;       // per bucket
+  std::vector<std::uint64_t> inBucket;     // keys of one bucket
 };
 
-constexpr int kBuckets = 256;
-
-// Finds the largest key group whose cumulative pore fraction (all voxels up to and including the
-// group) is below maxFrac, scanning from the outside in, and returns in *next the smallest key
-// above that group (the first removed one). Returns false if no group qualifies. The keys are
-// first distributed into kBuckets buckets by value (a counting sort), so that only the buckets
-// the scan actually reaches are sorted, and those are small.
-bool largestQualifying(Scratch& s, double maxFrac, std::uint64_t* next) {
-  std::uint64_t kmax = 0;
-  for (std::uint64_t v : s.keys) kmax = std::max(kmax, v >> 1);
+// The exact search for the largest qualifying voxel set of a bond whose full set failed. The
+// keys are histogrammed into buckets by value (cumulative counts at bucket edges are exact);
+// buckets are examined from the outside in, and only a bucket that can hold a qualifying group
+// (pores below it < maxFrac * voxels up to its end) is sorted and swept group by group.
+// Returns in *next the smallest key above the largest qualifying group; false if none qualifies.
+bool largestQualifying(Scratch& s, double keyBound, double maxFrac, std::uint64_t* next) {
+  constexpr int kB = Scratch::kBuckets;
   // monotone in the key (a positive scale), so buckets are ordered like their keys
-  const double scale = double(kBuckets) / (double(kmax) + 1.0);
-  auto bucketOf = [&](std::uint64_t key) { return std::min<std::size_t>(std::size_t(double(key) * scale), kBuckets - 1); };
-  s.bucketStart.assign(kBuckets + 1, 0);
-  s.bucketPore.assign(kBuckets, 0);
+  const double scale = kB / (std::floor(keyBound) + 1.0);
+  auto bucketOf = [&](std::uint64_t key) { return std::min(int(double(key) * scale), kB - 1); };
+  s.count.assign(kB, 0);
+  s.pore.assign(kB, 0);
+  s.minKey.assign(kB, std::numeric_limits<std::uint64_t>::max());
   for (std::uint64_t v : s.keys) {
-    const std::size_t b = bucketOf(v >> 1);
-    ++s.bucketStart[b + 1];
-    s.bucketPore[b] += std::uint32_t(v & 1u);
+    const int q = bucketOf(v >> 1);
+    ++s.count[q];
+    s.pore[q] += std::uint32_t(v & 1u);
+    s.minKey[q] = std::min(s.minKey[q], v >> 1);
   }
-  for (int b = 0; b < kBuckets; ++b) s.bucketStart[b + 1] += s.bucketStart[b];
-  s.sorted.resize(s.keys.size());
-  s.fill.assign(s.bucketStart.begin(), s.bucketStart.end() - 1);
-  for (std::uint64_t v : s.keys) s.sorted[s.fill[bucketOf(v >> 1)]++] = v;
-  s.poreBelow.assign(kBuckets + 1, 0);  // pores in the buckets below b
-  for (int b = 0; b < kBuckets; ++b) s.poreBelow[b + 1] = s.poreBelow[b] + s.bucketPore[b];
-  std::uint64_t above = std::numeric_limits<std::uint64_t>::max();  // smallest key of the groups already rejected
-  for (int b = kBuckets - 1; b >= 0; --b) {
-    const std::uint32_t a = s.bucketStart[b], z = s.bucketStart[b + 1];
-    if (a == z) continue;
-    std::sort(s.sorted.begin() + a, s.sorted.begin() + z);
-    // sweep the groups of this bucket ascending; remember the last qualifying one
-    std::uint32_t total = a, pores = s.poreBelow[b];
-    bool found = false;
-    std::uint64_t bestNext = above;
-    for (std::uint32_t q = a; q < z;) {
-      const std::uint64_t key = s.sorted[q] >> 1;
-      std::uint32_t e = q;
-      while (e < z && (s.sorted[e] >> 1) == key) {
-        pores += std::uint32_t(s.sorted[e] & 1u);
-        ++e;
-      }
-      total = e;
-      if (double(pores) < maxFrac * double(total)) {
-        found = true;
-        bestNext = e < z ? (s.sorted[e] >> 1) : above;
-      }
-      q = e;
-    }
-    if (found) {
-      *next = bestNext;
+  std::uint64_t total = s.keys.size(), pores = 0;  // up to the end of bucket q
+  for (int q = 0; q < kB; ++q) pores += s.pore[q];
+  std::uint64_t above = std::numeric_limits<std::uint64_t>::max();  // smallest key above bucket q
+  for (int q = kB - 1; q >= 0; total -= s.count[q], pores -= s.pore[q], --q) {
+    if (s.count[q] == 0) continue;
+    const std::uint64_t totalBelow = total - s.count[q], poresBelow = pores - s.pore[q];
+    if (double(pores) < maxFrac * double(total)) {  // the bucket's last group qualifies
+      *next = above;
       return true;
     }
-    above = s.sorted[a] >> 1;
+    if (double(poresBelow) < maxFrac * double(total)) {  // a group inside the bucket may qualify
+      s.inBucket.clear();
+      for (std::uint64_t v : s.keys)
+        if (bucketOf(v >> 1) == q) s.inBucket.push_back(v);
+      std::sort(s.inBucket.begin(), s.inBucket.end());
+      std::uint64_t t = totalBelow, pc = poresBelow;
+      bool found = false;
+      std::uint64_t bestNext = above;
+      for (std::size_t e = 0; e < s.inBucket.size();) {
+        const std::uint64_t key = s.inBucket[e] >> 1;
+        while (e < s.inBucket.size() && (s.inBucket[e] >> 1) == key) {
+          pc += s.inBucket[e] & 1u;
+          ++t;
+          ++e;
+        }
+        if (double(pc) < maxFrac * double(t)) {
+          found = true;
+          bestNext = e < s.inBucket.size() ? (s.inBucket[e] >> 1) : above;
+        }
+      }
+      if (found) {
+        *next = bestNext;
+        return true;
+      }
+    }
+    above = s.minKey[q];
   }
   return false;
-}
-
-// Counts of the voxel set at the bond's own radius from whole row runs (popcounts, no per-voxel
-// work): most bonds in solid pass the 5 % test here already.
-BondTally runTally(const BitMask& solid, const BitMask& particles, const LatticeBond& b, bool outsideIsPore) {
-  const GridGeometry& g = solid.geom;
-  std::uint64_t total = 0, pores = 0;
-  forEachBondRun(kAll, b, [&](int j, int k, int i0, int i1) {
-    const bool rowInside = j >= 0 && j < g.dims[1] && k >= 0 && k < g.dims[2];
-    const int a = rowInside ? std::max(i0, 0) : 0, z = rowInside ? std::min(i1, g.dims[0]) : 0;
-    const std::uint64_t in = a < z ? std::uint64_t(z - a) : 0, out = std::uint64_t(i1 - i0) - in;
-    if (outsideIsPore) {
-      total += out;
-      pores += out;
-    }
-    if (in == 0) return;
-    const std::uint64_t nonParticle = in - countRun(particles.row(j, k), nullptr, a, z);
-    const std::uint64_t solidNonParticle = countRun(solid.row(j, k), particles.row(j, k), a, z);
-    total += nonParticle;
-    pores += nonParticle - solidNonParticle;
-  });
-  constexpr std::uint64_t cap = std::numeric_limits<std::uint32_t>::max();
-  return {std::uint32_t(std::min(total, cap)), std::uint32_t(std::min(pores, cap))};
 }
 
 }  // namespace
@@ -150,7 +131,7 @@ void validate(const TrimmingParams& p) {
 
 BondTally bondTally(const BitMask& solid, const BitMask& particleMask, const LatticeBond& b, bool outsideIsPore) {
   BondTally t;
-  forEachCountedVoxel(solid, particleMask, b, outsideIsPore, [&](int, int, int, bool pore) {
+  forEachCountedKey(solid, particleMask, b, outsideIsPore, [&](double, bool pore) {
     ++t.total;
     t.pore += pore;
   });
@@ -180,21 +161,22 @@ TrimmingResult trimBonds(const BitMask& solid, const BitMask& particleMask, Part
       const LatticeBond b = ls.bond(bi);
       const double r0 = bonds.radius[bi];
       double rb = r0;
-      const BondTally fast = runTally(solid, particleMask, b, p.outsideIsPore);
-      if (fast.total == 0) {
+      // one enumeration: the keys of all counted voxels at R0
+      s.keys.clear();
+      std::size_t pores = 0;
+      forEachCountedKey(solid, particleMask, b, p.outsideIsPore, [&](double key, bool pore) {
+        s.keys.push_back((std::uint64_t(key) << 1) | std::uint64_t(pore));
+        pores += pore;
+      });
+      if (s.keys.empty()) {
         state[bi] = 3;
-      } else if (double(fast.pore) < p.maxPoreFraction * double(fast.total)) {
+      } else if (double(pores) < p.maxPoreFraction * double(s.keys.size())) {
         state[bi] = 0;
       } else {
-        s.keys.clear();
-        s.keys.reserve(fast.total);
-        forEachCountedVoxel(solid, particleMask, b, p.outsideIsPore, [&](int i, int j, int k, bool pore) {
-          s.keys.push_back((axisKey(b, i, j, k) << 1) | std::uint64_t(pore));
-        });
         std::uint64_t next = 0;
         const double ee = (b.c2[0] - b.c1[0]) * (b.c2[0] - b.c1[0]) + (b.c2[1] - b.c1[1]) * (b.c2[1] - b.c1[1]) +
                           (b.c2[2] - b.c1[2]) * (b.c2[2] - b.c1[2]);
-        if (largestQualifying(s, p.maxPoreFraction, &next)) {
+        if (largestQualifying(s, b.rbsq * ee, p.maxPoreFraction, &next)) {
           // "reduced until": just below the first removed group (keys are integers, so a quarter
           // of a key unit below it still admits exactly the kept groups despite rounding)
           rb = std::min(r0, vs * std::sqrt((double(next) - 0.25) / ee));

@@ -27,6 +27,7 @@ if(PELLETBPM_IMAGING)
   pbpm_test(test_morphology imaging DEPS pbpm_morphology)
   pbpm_test(test_surface imaging DEPS pbpm_morphology)
   pbpm_test(test_voxelize imaging DEPS pbpm_voxelize)
+  pbpm_test(test_bond_runs imaging DEPS pbpm_voxelize)
   pbpm_test(test_flux imaging DEPS pbpm_voxelize)
   pbpm_test(test_vdb imaging DEPS pbpm_vdb)
   pbpm_test(test_voxelize_vdb imaging DEPS pbpm_voxelize_vdb)
@@ -44,8 +45,8 @@ pbpm_test(test_structure_io structure DEPS pbpm_structure_io)
 pbpm_test(test_sha256 common DEPS pelletbpm_common)
 # Structure generator (ct2bpm build): one test per step of Sect. 2.2.2, label structure.
 if(TARGET pbpm_structure_gen)
-  foreach(t test_hull test_packing test_carving test_bonding test_trimming test_normalize test_build_config
-            test_pipeline)
+  foreach(t test_hull test_packing test_carving test_bonding test_trimming test_normalize
+            test_build_config test_pipeline)
     pbpm_test(${t} structure DEPS pbpm_structure_gen)
   endforeach()
 endif()

@@ -64,6 +64,12 @@ Json stepTimes(const BuildReport& rep, const MaskSource::Result& r, double write
   return t;
 }
 
+Json stepCpu(const BuildReport& rep) {
+  Json t;
+  for (const auto& s : rep.steps) t[s.name] = s.cpuSeconds;
+  return t;
+}
+
 }  // namespace
 
 Runner addBuildCommand(CLI::App& app) {
@@ -210,6 +216,7 @@ Runner addBuildCommand(CLI::App& app) {
     j["bonds"] = s.bondCount();
     j["bond_ratio"] = rep.bondRatio;
     j["seconds"] = stepTimes(rep, r, write);
+    j["cpu_seconds"] = stepCpu(rep);
     emitReport(j, o->json);
     if (!pk.converged)
       std::fprintf(stderr, "ct2bpm: note: packing stopped at mean overlap %.3g r (target %.3g r)\n", pk.meanOverlap,

@@ -46,9 +46,19 @@ assert dd["seed"] == 3
 assert dd["bonding"]["bonds"] < a["bonding"]["bonds"], (dd["bonding"], a["bonding"])
 print("build ok:", a["particles"], "particles", a["bonds"], "bonds")
 PY
-if command -v h5dump > /dev/null; then
-  h5dump -A "$dir/a.h5" | grep -q "param.packing.radius" || { echo "FAIL: parameters not in the file"; fail=1; }
-  h5dump -A "$dir/a.h5" | grep -q "source_sha256" || { echo "FAIL: source checksum not in the file"; fail=1; }
+# provenance in the file: HDF5 keeps attribute names and string values as plain bytes
+for want in param.packing.radius param.bonding.max_gap source_sha256 phantom; do
+  grep -aq "$want" "$dir/a.h5" || { echo "FAIL: '$want' not in the structure file"; fail=1; }
+done
+# SIGINT during the packing: exit 1, a message, nothing written
+"$bin" -q build --sample --packing.contraction_rate 1e-8 --packing.max_iterations 100000000 \
+  --out "$dir/int.h5" > /dev/null 2> "$dir/int.err" &
+pid=$!
+sleep 2
+kill -INT $pid
+wait $pid; rc=$?
+if [ $rc -ne 1 ] || ! grep -q "interrupted" "$dir/int.err" || ls "$dir" | grep -q '^int\.\(h5\|xdmf\)'; then
+  echo "FAIL: interrupted build (rc=$rc)"; cat "$dir/int.err"; ls "$dir"; fail=1
 fi
 
 expect2() {  # expect2 "what the message must mention" args...
