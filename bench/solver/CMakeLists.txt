@@ -11,3 +11,12 @@ if(PELLETBPM_HAVE_CUDA AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_gpu_step.cpp
   target_link_libraries(bench_gpu_step PRIVATE pbpm_solver_cuda CLI11::CLI11)
   target_include_directories(bench_gpu_step PRIVATE ${PROJECT_SOURCE_DIR}/bench)
 endif()
+
+# Speed against error of the precisions (CPU float/double; GPU too when CUDA is built).
+add_executable(bench_precision bench_precision.cpp)
+target_link_libraries(bench_precision PRIVATE pbpm_solver CLI11::CLI11)
+target_include_directories(bench_precision PRIVATE ${PROJECT_SOURCE_DIR}/bench)
+if(PELLETBPM_HAVE_CUDA)
+  target_link_libraries(bench_precision PRIVATE pbpm_solver_cuda)
+  target_compile_definitions(bench_precision PRIVATE PBPM_BENCH_CUDA)
+endif()

@@ -1,13 +1,9 @@
-// CPU step cost on a synthetic bonded block: a jittered simple cubic lattice of spheres
-// (R = 130 um, spacing 2.2 R = 286 um, jitter +-2 % of the spacing per axis, so no two spheres
-// overlap at the start: an overlap between bonded neighbours would be a large initial contact
-// force), bonds of R_b = 50 um between neighbours closer than 1.5 spacings (face and edge
-// neighbours, ~9 bonds per particle, the paper's bond-to-particle ratio), E = 160 MPa,
-// rho = 1200 kg/m^3, random velocities of 1 mm/s. dt = 6e-7 s (the paper's) unless the critical
-// estimate is lower (then the estimate is used and reported). Times `steps` steps after a warm-up
-// of 5 and prints JSON.
-//   bench_cpu_step [--side 51] [--steps 50] [--threads 0 (all)] [--no-contacts] [--float]
-//                  [--dt S (forced, even above the estimate)]
+// CPU step cost on the benchmark blocks of block_scene.h (side 51: 132,651 particles / 1,155,150
+// bonds; --plates --side 52 --bond-fraction 0.9: the compression scene). dt = 6e-7 s (the paper's)
+// unless the critical estimate is lower (then the estimate is used and reported). Times `steps`
+// steps after a warm-up of 5 and prints JSON.
+//   bench_cpu_step [--side 51] [--steps 50] [--threads 0 (all)] [--no-contacts] [--plates]
+//                  [--bond-fraction F] [--float] [--dt S (forced, even above the estimate)]
 #include <cstdio>
 
 #include <CLI/CLI.hpp>
@@ -15,6 +11,7 @@
 #include <tbb/info.h>
 
 #include "bench_common.h"
+#include "block_scene.h"
 #include "solver/scene_builder.h"
 #include "solver/simulation.h"
 
@@ -24,23 +21,6 @@ double cpuSeconds() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-pbpm::Scene makeBlock(int side, bool contacts) {
-  pbpm::Scene s;
-  s.particleMaterials = {pbpm::ParticleMaterial{"block", 1200.0, 160e6, 0.3}};
-  s.bondMaterials = {pbpm::BondMaterial{"bond", 160e6, 0.3, 30e6, 30e6}};
-  s.contacts.enabled = contacts;
-  pbpm::BlockSpec b;
-  b.nx = b.ny = b.nz = side;
-  b.radius = 130e-6;
-  b.spacing = 2.2 * b.radius;
-  b.jitter = 0.02 * b.spacing;
-  b.bondReach = 1.5;
-  b.bondRadius = 50e-6;
-  b.randomVelocity = 1e-3;
-  addBondedBlock(s, b);
-  return s;
 }
 
 template <class T>
@@ -62,6 +42,7 @@ void run(const pbpm::Scene& scene, int steps, int threads, bool contacts) {
   j.num("bonds", double(scene.bonds.size()));
   j.num("contact_pairs_listed", double(sim.state().contacts.size()));
   j.num("contacts_enabled", contacts ? 1 : 0);
+  j.num("walls", double(scene.walls.size()));
   j.num("threads", threads);
   j.num("steps", steps);
   j.num("dt_s", dt);
@@ -85,20 +66,24 @@ void run(const pbpm::Scene& scene, int steps, int threads, bool contacts) {
 
 int main(int argc, char** argv) {
   CLI::App app("CPU step benchmark of the PelletBPM solver");
-  int side = 51, steps = 50, threads = 0;
+  int steps = 50, threads = 0;
+  pbpm::bench::BlockBench blk;
   bool noContacts = false, useFloat = false;
   double forcedDt = 0;
-  app.add_option("--side", side, "particles per block edge (51: 132651 particles)");
+  app.add_option("--side", blk.side, "particles per block edge (51: 132651 particles)");
   app.add_option("--steps", steps, "timed steps");
   app.add_option("--threads", threads, "TBB threads (0: all)");
   app.add_flag("--no-contacts", noContacts, "switch off particle-particle contact detection");
+  app.add_flag("--plates", blk.plates, "two plates, the top one moving down (the compression scene)");
+  app.add_option("--bond-fraction", blk.bondFraction, "share of the lattice bonds kept")->check(CLI::Range(0.0, 1.0));
   app.add_flag("--float", useFloat, "single precision backend");
   app.add_option("--dt", forcedDt, "time step in s, used even above the critical estimate");
   CLI11_PARSE(app, argc, argv);
   if (threads <= 0) threads = tbb::info::default_concurrency();
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
-  pbpm::Scene scene = makeBlock(side, !noContacts);
+  blk.contacts = !noContacts;
+  pbpm::Scene scene = pbpm::bench::makeBenchBlock(blk);
   scene.timestep.dt = 6e-7;
   {
     // Use the paper's 6e-7 s only if the estimate allows it.

@@ -1,12 +1,13 @@
-// GPU step cost on the synthetic bonded block of bench_cpu_step.cpp (same construction, copied:
-// a jittered simple cubic lattice, R = 130 um, spacing 2.2 R, face + edge bonds of R_b = 50 um,
-// ~9.5 bonds per particle; side 51: 132651 particles, ~1.3M bonds). dt as in bench_cpu_step (the
-// paper's 6e-7 s unless the critical estimate is lower). For each precision: prime, 20 warm-up
+// GPU step cost on the benchmark blocks of solver/block_scene.h (the same scenes as bench_cpu_step;
+// side 51: 132651 particles / 1155150 bonds; --plates --side 52 --bond-fraction 0.9: the
+// compression scene). dt as in bench_cpu_step (the paper's 6e-7 s unless the critical estimate is
+// lower). For each precision: prime, 20 warm-up
 // steps, then `repeats` timings of `steps` steps with cudaEvents (each step ends with the backend's
 // stream synchronised, so the events bracket complete steps); the median is reported. Bandwidth:
 // cudaStepBytes() (the compulsory traffic model of docs/solver-gpu.md) over the time per step,
 // next to a device-to-device cudaMemcpy of 1 GB (counted as read + write) as the ceiling.
-//   bench_gpu_step [--side 51] [--steps 200] [--repeats 7] [--no-contacts] [--precision both|double|float]
+//   bench_gpu_step [--side 51] [--steps 200] [--repeats 7] [--no-contacts] [--plates] [--bond-fraction F]
+//                  [--precision both|double|float]
 #include <cuda_runtime.h>
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 #include <CLI/CLI.hpp>
 
 #include "bench_common.h"
+#include "block_scene.h"
 #include "solver/cuda/cuda_backend.h"
 #include "solver/simulation.h"
 
@@ -31,40 +33,6 @@ namespace {
       throw std::runtime_error(std::string(#call) + " at " + __FILE__ + ":" + std::to_string(__LINE__) + ": " + \
                                cudaGetErrorString(e_));                                                       \
   } while (0)
-
-pbpm::Scene makeBlock(int side, bool contacts) {  // bench_cpu_step.cpp's makeBlock
-  constexpr double r = 130e-6, a = 2.2 * r, jitter = 0.02 * a, reach = 1.5 * a;
-  pbpm::Scene s;
-  s.particleMaterials = {pbpm::ParticleMaterial{"block", 1200.0, 160e6, 0.3}};
-  s.bondMaterials = {pbpm::BondMaterial{"bond", 160e6, 0.3, 30e6, 30e6}};
-  s.contacts.enabled = contacts;
-  std::mt19937_64 rng(42);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int k = 0; k < side; ++k)
-    for (int j = 0; j < side; ++j)
-      for (int i = 0; i < side; ++i) {
-        pbpm::ParticleSpec p;
-        p.position = {i * a + jitter * u(rng), j * a + jitter * u(rng), k * a + jitter * u(rng)};
-        p.velocity = {1e-3 * u(rng), 1e-3 * u(rng), 1e-3 * u(rng)};
-        p.radius = r;
-        s.particles.push_back(p);
-      }
-  const auto index = [side](int i, int j, int k) { return std::uint32_t((k * side + j) * side + i); };
-  for (int k = 0; k < side; ++k)
-    for (int j = 0; j < side; ++j)
-      for (int i = 0; i < side; ++i)
-        for (int dk = 0; dk <= 2; ++dk)
-          for (int dj = -2; dj <= 2; ++dj)
-            for (int di = -2; di <= 2; ++di) {
-              if (dk == 0 && (dj < 0 || (dj == 0 && di <= 0))) continue;
-              const int i2 = i + di, j2 = j + dj, k2 = k + dk;
-              if (i2 < 0 || j2 < 0 || i2 >= side || j2 >= side || k2 >= side) continue;
-              const std::uint32_t p = index(i, j, k), q = index(i2, j2, k2);
-              if (pbpm::norm(s.particles[q].position - s.particles[p].position) < reach)
-                s.bonds.push_back({p, q, 50e-6, 0.0, 0});
-            }
-  return s;
-}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -156,13 +124,16 @@ void run(const pbpm::Scene& scene, int steps, int repeats, bool contacts, double
 
 int main(int argc, char** argv) {
   CLI::App app("GPU step benchmark of the PelletBPM solver");
-  int side = 51, steps = 200, repeats = 7;
+  int steps = 200, repeats = 7;
   bool noContacts = false;
+  pbpm::bench::BlockBench blk;
   std::string precision = "both";
-  app.add_option("--side", side, "particles per block edge (51: 132651 particles)");
+  app.add_option("--side", blk.side, "particles per block edge (51: 132651 particles)");
   app.add_option("--steps", steps, "steps per timed repeat");
   app.add_option("--repeats", repeats, "timed repeats (the median is reported)");
   app.add_flag("--no-contacts", noContacts, "switch off particle-particle contact detection");
+  app.add_flag("--plates", blk.plates, "two plates, the top one moving down (the compression scene)");
+  app.add_option("--bond-fraction", blk.bondFraction, "share of the lattice bonds kept")->check(CLI::Range(0.0, 1.0));
   app.add_option("--precision", precision, "both, double or float")->check(CLI::IsMember({"both", "double", "float"}));
   CLI11_PARSE(app, argc, argv);
   try {
@@ -170,7 +141,8 @@ int main(int argc, char** argv) {
       std::printf("{\"benchmark\": \"bench_gpu_step\", \"error\": \"no CUDA device\"}\n");
       return 2;
     }
-    pbpm::Scene scene = makeBlock(side, !noContacts);
+    blk.contacts = !noContacts;
+    pbpm::Scene scene = pbpm::bench::makeBenchBlock(blk);
     scene.timestep.dt = 6e-7;
     {
       pbpm::Scene probe = scene;
@@ -190,6 +162,7 @@ int main(int argc, char** argv) {
     j.num("particles", double(scene.particles.size()));
     j.num("bonds", double(scene.bonds.size()));
     j.num("contacts_enabled", noContacts ? 0 : 1);
+    j.num("walls", double(scene.walls.size()));
     j.num("dt_s", scene.timestep.dt);
     j.num("steps_per_repeat", steps);
     j.num("repeats", repeats);
