@@ -54,7 +54,7 @@ else
   status build FAILED "see build.log (errors below)"
   grep -E "error|FAILED" "$OUT/build.log" | head -25
 fi
-for t in tests/solver/test_cuda_backend bench/solver/bench_gpu_step bench/solver/bench_cpu_step; do
+for t in tests/solver/test_cuda_backend bench/solver/bench_gpu_step bench/solver/bench_cpu_step bench/solver/bench_precision; do
   [ -x "build-gpu/$t" ] && status "  $(basename $t)" built || status "  $(basename $t)" MISSING
 done
 nvidia-smi --query-gpu=name,memory.total,clocks.max.sm,clocks.max.mem --format=csv > "$OUT/nvidia-smi.csv" 2>&1 || true
@@ -81,10 +81,20 @@ fi
 
 # 5. benchmarks
 if [ -x build-gpu/bench/solver/bench_gpu_step ]; then
-  timeout "$(budget 120 60)" build-gpu/bench/solver/bench_gpu_step > "$OUT/bench_gpu.json" 2> "$OUT/bench_gpu.err" \
+  timeout "$(budget 120 150)" build-gpu/bench/solver/bench_gpu_step > "$OUT/bench_gpu.json" 2> "$OUT/bench_gpu.err" \
     && status bench-gpu ok || status bench-gpu FAILED "rc $?; see bench_gpu.err"
 else
   status bench-gpu SKIPPED "not built"
+fi
+if [ -x build-gpu/bench/solver/bench_gpu_step ]; then
+  timeout "$(budget 90 50)" build-gpu/bench/solver/bench_gpu_step --plates --side 52 --bond-fraction 0.9 --repeats 5 \
+    > "$OUT/bench_gpu_compression.json" 2> "$OUT/bench_gpu_compression.err" \
+    && status bench-gpu-cmp ok || status bench-gpu-cmp FAILED "rc $?; see bench_gpu_compression.err"
+fi
+if [ -x build-gpu/bench/solver/bench_precision ]; then
+  timeout "$(budget 90 30)" build-gpu/bench/solver/bench_precision --side 31 --steps 2000 \
+    > "$OUT/bench_precision.json" 2> "$OUT/bench_precision.err" \
+    && status precision ok || status precision FAILED "rc $?; see bench_precision.err"
 fi
 if [ -x build-gpu/bench/solver/bench_cpu_step ]; then
   timeout "$(budget 90 10)" build-gpu/bench/solver/bench_cpu_step --threads 16 --steps 30 > "$OUT/bench_cpu.json" \
@@ -106,7 +116,7 @@ def load(name):
             return json.load(f)
     except Exception as e:
         return {"error": str(e)}
-g, c = load("bench_gpu.json"), load("bench_cpu.json")
+g, c, gc, pr = load("bench_gpu.json"), load("bench_cpu.json"), load("bench_gpu_compression.json"), load("bench_precision.json")
 print(f"device: {g.get('device', '?')}   particles {g.get('particles', c.get('particles', '?'))}   "
       f"bonds {g.get('bonds', c.get('bonds', '?'))}   memcpy d2d {g.get('memcpy_d2d_GBps', float('nan')):.0f} GB/s")
 print(f"{'backend':<14}{'ms/step':>10}{'ns/bond-step':>14}{'GB/s':>9}{'of memcpy':>11}{'syncs/step':>12}")
@@ -120,7 +130,14 @@ if "ms_per_step" in c:
           f"   ({c.get('threads', '?')} threads)")
 if "error" in g: print("gpu bench:", g["error"])
 if "error" in c: print("cpu bench:", c["error"])
+for tag in ("double", "float"):
+    if f"{tag}_ms_per_step" in gc:
+        print(f"compression scene ({gc.get('particles')} p, {gc.get('bonds')} b, 2 plates) gpu {tag}: "
+              f"{gc[tag + '_ms_per_step']:.4f} ms/step, {gc[tag + '_achieved_GBps']:.0f} GB/s")
+print("precision study:", json.dumps(pr, indent=None)[:1500])
 print("goal: <= 0.10 ms per step on one H100")
 PY
 grep -E "^(prime|200 steps|float|pulled)" "$OUT/test_cuda_backend.log" 2>/dev/null
-echo "logs: $OUT"
+# at most 8 files come back from the device: the logs travel as one archive
+(cd "$OUT" && tar czf logs.tgz ./*.log ./*.err ./*.csv status.txt 2> /dev/null && rm -f ./*.log ./*.err ./*.csv)
+echo "logs: $OUT ($(ls "$OUT" | tr '\n' ' '))"
