@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job on the built-in default data: pellet phantom -> CT volume file -> solid mask (.vdb)
-# -> external surface (Sect. 2.5.2). Usage: scripts/run-demo.sh [BUILD_DIR] [OUT_DIR] [--sample]
-# (later issues extend it with the structure generator, the solver and the comparison).
+# -> external surface (Sect. 2.5.2) -> bonded-particle structure (Sect. 2.2.2, structure.h5 + .xdmf).
+# Usage: scripts/run-demo.sh [BUILD_DIR] [OUT_DIR] [--sample]
+# (later issues extend it with the solver runs and the comparison).
 set -euo pipefail
 build=${1:-build/release}
 out=${2:-out/demo}
@@ -12,14 +13,18 @@ mkdir -p "$out"
 "$bin" phantom $size --out "$out/phantom.mha" --truth "$out/phantom-truth.vdb" --json "$out/phantom.json" >/dev/null
 "$bin" mask --ct "$out/phantom.mha" --out "$out/mask.vdb" --json "$out/mask.json" >/dev/null
 "$bin" surface --mask "$out/mask.vdb" --out "$out/surface.vdb" --json "$out/surface.json" >/dev/null
+echo "run-demo: building the bonded-particle structure (about 2 min on 2 cores for the full pellet)" >&2
+"$bin" build --mask "$out/mask.vdb" --out "$out/structure.h5" --json "$out/structure.json" >/dev/null
 echo "run-demo: results in $out:"
 ls -l "$out"
 python3 - "$out" <<'PY' 2>/dev/null || cat "$out/surface.json"
 import json, sys
 d = sys.argv[1]
-p, m, s = (json.load(open(f"{d}/{n}.json")) for n in ("phantom", "mask", "surface"))
+p, m, s, b = (json.load(open(f"{d}/{n}.json")) for n in ("phantom", "mask", "surface", "structure"))
 print(f"phantom: {p['dims']} voxels at {p['voxel_size_m']*1e6:.1f} um, truth porosity {p['truth_porosity']:.4f}")
 print(f"mask:    {m['threshold_method']} threshold {m['threshold']:.0f}, {m['solid_voxels']} solid voxels")
 print(f"surface: {s['boundary_voxels']} boundary voxels, external area {s['external_area_mm2']:.1f} mm^2 "
       f"(cylinder's geometric area {p['geometric_area_m2']*1e6:.1f} mm^2)")
+print(f"structure: {b['particles']} particles, {b['bonds']} bonds ({b['bond_ratio']:.2f} per particle), "
+      f"wall time {sum(b['seconds'].values()):.0f} s")
 PY

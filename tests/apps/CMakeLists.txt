@@ -15,3 +15,11 @@ if(TARGET ct2bpm AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ct2bpm_build.sh)
                    ${CMAKE_CURRENT_BINARY_DIR}/ct2bpm_build)
   set_tests_properties(Apps.ct2bpm_build PROPERTIES LABELS "apps;structure" TIMEOUT 300)
 endif()
+# The README's main job (scripts/run-demo.sh) on the small phantom sample.
+if(TARGET ct2bpm)
+  add_test(NAME Apps.run_demo_sample
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/run-demo.sh ${PROJECT_BINARY_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/run_demo_sample --sample)
+  set_tests_properties(Apps.run_demo_sample PROPERTIES LABELS apps TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "structure: [0-9]+ particles, [0-9]+ bonds")
+endif()
