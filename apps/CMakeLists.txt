@@ -2,3 +2,14 @@ find_package(nlohmann_json CONFIG REQUIRED)
 file(GLOB CT2BPM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ct2bpm/*.cpp)
 add_executable(ct2bpm ${CT2BPM_SOURCES})
 target_link_libraries(ct2bpm PRIVATE pelletbpm_imaging CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+# bpm-run: scene.toml (+ structure.h5) -> results.h5 (solver/io/run.h). Links the CUDA backend
+# when it is built; otherwise --backend cuda is refused with exit code 2.
+if(TARGET pbpm_solver_io)
+  add_executable(bpm-run bpm-run/main.cpp)
+  target_link_libraries(bpm-run PRIVATE pbpm_solver_io CLI11::CLI11)
+  if(TARGET pbpm_solver_cuda)
+    target_link_libraries(bpm-run PRIVATE pbpm_solver_cuda)
+    target_compile_definitions(bpm-run PRIVATE PBPM_HAVE_CUDA_BACKEND=1)
+  endif()
+endif()

@@ -37,3 +37,14 @@ if(PELLETBPM_HAVE_CUDA)
     $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -lineinfo>
     $<$<AND:$<COMPILE_LANGUAGE:CUDA>,$<NOT:$<BOOL:${PELLETBPM_CUDA_FMA}>>>:-fmad=false>)
 endif()
+
+# --- pbpm_solver_io: the bpm-run scene file (TOML), results.h5 + .xdmf + history.csv, and the run
+# driver (solver/io/run.h). Host-only; toml++ and HDF5 (through pbpm_structure_io, which also reads
+# structure.h5), no OpenVDB/ITK, no CUDA (a program passes the CUDA backend in as a factory).
+find_package(tomlplusplus CONFIG QUIET)
+if(TARGET pbpm_structure_io AND tomlplusplus_FOUND)
+  add_library(pbpm_solver_io STATIC io/scene_toml.cpp io/results_h5.cpp io/run.cpp)
+  target_link_libraries(pbpm_solver_io PUBLIC pbpm_solver pbpm_structure_io PRIVATE tomlplusplus::tomlplusplus)
+else()
+  message(STATUS "PelletBPM: toml++ not found, building without pbpm_solver_io and bpm-run")
+endif()

@@ -1,6 +1,8 @@
 #include "solver/simulation.h"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <limits>
 #include <sstream>
 
@@ -11,20 +13,25 @@
 namespace pbpm {
 
 template <class T>
-Simulation<T>::Simulation(const Scene& scene) : scene_(scene) {
+std::unique_ptr<Backend<T>> makeCpuBackend(State<T>& state, const ModelTables<T>& tables, const Scene& scene) {
+  return std::make_unique<CpuBackend<T>>(state, tables, scene);
+}
+
+template <class T>
+Simulation<T>::Simulation(const Scene& scene, BackendFactory<T> backend, bool checkTimestep) : scene_(scene) {
   validateScene(scene_);
   state_ = makeState<T>(scene_);
   tables_ = makeModelTables<T>(scene_);
   estimate_ = estimateTimestep(state_, tables_, scene_);
   const double dt = scene_.timestep.dt;
-  if (dt > estimate_.critical && !scene_.timestep.allowAboveCritical) {
+  if (checkTimestep && dt > estimate_.critical && !scene_.timestep.allowAboveCritical) {
     std::ostringstream o;
     o.precision(4);
     o << "scene: timestep.dt = " << dt << " s is above the " << estimate_.describe() << "; use dt <= "
       << estimate_.critical << " s or set timestep.allowAboveCritical";
     throw InputError(o.str());
   }
-  backend_ = std::make_unique<CpuBackend<T>>(state_, tables_, scene_);
+  backend_ = (backend ? backend : &makeCpuBackend<T>)(state_, tables_, scene_);
   backend_->prime(stats_);
   recordEvents();
   energyBudget_ = backend_->energies().total() + 1e-6 * energyCapacity();
@@ -132,6 +139,68 @@ void Simulation<T>::stateChanged() {
   energyBudget_ = std::max(energyBudget_, backend_->energies().total() + 1e-6 * energyCapacity());
 }
 
+namespace {
+
+void requireSize(std::size_t got, std::size_t want, const char* what) {
+  if (got != want)
+    throw InputError("checkpoint: " + std::string(what) + " has " + std::to_string(got) + " entries; expected " +
+                     std::to_string(want) + " (the scene's)");
+}
+
+}  // namespace
+
+template <class T>
+void Simulation<T>::restore(const State<T>& saved, const RunLog& log) {
+  const std::size_t n = state_.particles.size(), m = state_.bonds.size(), w = state_.walls.size();
+  const ParticleArrays<T>& p = saved.particles;
+  for (std::size_t got : {p.position.size(), p.velocity.size(), p.angularVelocity.size(), p.force.size(),
+                          p.torque.size(), p.radius.size(), p.mass.size(), p.inertia.size(), p.material.size(),
+                          p.flags.size()})
+    requireSize(got, n, "particle arrays");
+  const BondArrays<T>& b = saved.bonds;
+  for (std::size_t got : {b.pair.size(), b.radius.size(), b.restLength.size(), b.material.size(), b.axis.size(),
+                          b.shearForce.size(), b.bendingMoment.size(), b.torsionMoment.size(), b.status.size()})
+    requireSize(got, m, "bond arrays");
+  requireSize(saved.walls.size(), w, "walls");
+  requireSize(saved.wallShear.size(), n * w, "wall_shear");
+  requireSize(saved.contacts.shear.size(), saved.contacts.pair.size(), "contact shear");
+  for (std::size_t k = 0; k < n; ++k)
+    if (p.material[k] >= scene_.particleMaterials.size())
+      throw InputError("checkpoint: particle " + std::to_string(k) + " has material " + std::to_string(p.material[k]) +
+                       "; the scene has " + std::to_string(scene_.particleMaterials.size()));
+  for (std::size_t k = 0; k < m; ++k)
+    if (b.material[k] >= scene_.bondMaterials.size() || b.pair[k].i >= n || b.pair[k].j >= n)
+      throw InputError("checkpoint: bond " + std::to_string(k) + " has a material or particle index out of range");
+
+  state_ = saved;
+  backend_->stateChanged();
+  backend_->prime(stats_);
+  if (std::string(backend_->name()) == "cpu") {
+    // The priming pass rotated and re-scaled the springs at dt = 0: put the saved values back.
+    ParticleArrays<T>& q = state_.particles;
+    q.force = p.force;
+    q.torque = p.torque;
+    BondArrays<T>& c = state_.bonds;
+    c.axis = b.axis;
+    c.shearForce = b.shearForce;
+    c.bendingMoment = b.bendingMoment;
+    c.torsionMoment = b.torsionMoment;
+    c.status = b.status;
+    state_.wallShear = saved.wallShear;
+    // The rebuilt list holds every pair of the saved one that can touch; carry its history by key
+    // (pairs new to the list are not in contact: zero).
+    ContactHistory<T>& h = state_.contacts;
+    const ContactHistory<T>& hs = saved.contacts;
+    for (std::size_t k = 0; k < h.size(); ++k) {
+      const auto it = std::lower_bound(hs.pair.begin(), hs.pair.end(), h.pair[k]);
+      h.shear[k] = (it != hs.pair.end() && *it == h.pair[k]) ? hs.shear[it - hs.pair.begin()] : Vec3<T>{T(0), T(0), T(0)};
+    }
+  }
+  broken_ = log.broken;
+  removed_ = log.removed;
+  energyBudget_ = log.energyBudget;
+}
+
 template <class T>
 void History::record(const Simulation<T>& sim, bool elastic) {
   const StepStats& s = sim.lastStep();
@@ -148,6 +217,9 @@ void History::record(const Simulation<T>& sim, bool elastic) {
   wallForce.push_back(sim.wallForces());
 }
 
+template std::unique_ptr<Backend<double>> makeCpuBackend<double>(State<double>&, const ModelTables<double>&,
+                                                                 const Scene&);
+template std::unique_ptr<Backend<float>> makeCpuBackend<float>(State<float>&, const ModelTables<float>&, const Scene&);
 template class Simulation<double>;
 template class Simulation<float>;
 template void History::record<double>(const Simulation<double>&, bool);

@@ -32,10 +32,28 @@ public:
   using std::runtime_error::runtime_error;
 };
 
+// Makes the compute backend of a run. The state, tables and scene outlive the backend. The default
+// (nullptr) is the CPU backend; a program built with CUDA passes a factory that calls
+// makeCudaBackend (solver/cuda/cuda_backend.h), so the solver core never links CUDA itself.
+template <class T>
+using BackendFactory = std::unique_ptr<Backend<T>> (*)(State<T>& state, const ModelTables<T>& tables,
+                                                       const Scene& scene);
+template <class T>
+std::unique_ptr<Backend<T>> makeCpuBackend(State<T>& state, const ModelTables<T>& tables, const Scene& scene);
+
+// Everything beyond State<T> that a continued run needs to go on exactly as the uninterrupted one.
+struct RunLog {
+  std::vector<BreakEvent> broken;
+  std::vector<RemovalEvent> removed;
+  double energyBudget = 0;  // J, the blow-up watch's reference (see BlowupSettings)
+};
+
 template <class T = double>
 class Simulation {
 public:
-  explicit Simulation(const Scene& scene);
+  // checkTimestep = false skips the critical-step check (a continued run was checked when it
+  // started; its current state may estimate differently).
+  explicit Simulation(const Scene& scene, BackendFactory<T> backend = nullptr, bool checkTimestep = true);
   ~Simulation();
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;
@@ -72,6 +90,22 @@ public:
   const State<T>& state() const { return state_; }
   State<T>& state() { return state_; }
   void stateChanged();
+
+  const char* backendName() const { return backend_->name(); }
+  // Makes the host State current (a no-op on the CPU backend); call before reading state() when
+  // the backend keeps its own copy (CUDA).
+  void syncToHost() { backend_->syncToHost(); }
+
+  // Continue a run: replaces the state by a checkpointed one (same particles, bonds and walls as
+  // this scene; InputError naming `where` otherwise) and the event logs and energy watch by the
+  // saved ones. On the CPU backend the next step is then bit-for-bit the step the uninterrupted run
+  // did: the neighbour list is rebuilt from the saved positions (listed pairs that are not in
+  // contact carry no force and zero history), and the forces, torques and every spring history
+  // are put back exactly as saved after the priming force pass (which re-evaluates them at dt = 0
+  // and would round them differently). On other backends the saved state is uploaded and primed
+  // (the continuation agrees to rounding).
+  void restore(const State<T>& saved, const RunLog& log);
+  RunLog runLog() const { return {broken_, removed_, energyBudget_}; }
 
 private:
   void checkBlowup();

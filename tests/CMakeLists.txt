@@ -50,3 +50,17 @@ if(TARGET pbpm_structure_gen)
     pbpm_test(${t} structure DEPS pbpm_structure_gen)
   endforeach()
 endif()
+# bpm-run: scene files, results.h5, restart, validation scenes (label solver_io) and the program.
+if(TARGET pbpm_solver_io)
+  foreach(t test_scene_toml test_restart test_run_structure test_validation_scenes)
+    pbpm_test(${t} solver_io DEPS pbpm_solver_io)
+  endforeach()
+endif()
+if(TARGET bpm-run)
+  foreach(t bpm_run_end_to_end bpm_run_bad_input)
+    add_test(NAME Apps.${t}
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/${t}.sh $<TARGET_FILE:bpm-run> ${PROJECT_SOURCE_DIR}
+                     ${CMAKE_CURRENT_BINARY_DIR}/${t})
+    set_tests_properties(Apps.${t} PROPERTIES LABELS "apps;solver_io" TIMEOUT 120)
+  endforeach()
+endif()

@@ -1,0 +1,83 @@
+// bpm-run: scene.toml (+ structure.h5) -> bonded-particle run -> results.h5 + .xdmf + history.csv.
+// Thin: parses arguments, picks the backend, calls pbpm::runScene (solver/io/run.h), prints the
+// summary. Exit codes (DESIGN.md): 0 done (also when interrupted with a checkpoint written),
+// 2 bad input or usage, 1 internal failure (including a run that blew up).
+#include <tbb/global_control.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "common/error.h"
+#include "common/progress.h"
+#include "solver/io/run.h"
+
+#ifdef PBPM_HAVE_CUDA_BACKEND
+#include "solver/cuda/cuda_backend.h"
+#endif
+
+namespace {
+
+#ifdef PBPM_HAVE_CUDA_BACKEND
+std::unique_ptr<pbpm::Backend<double>> cudaFactory(pbpm::State<double>& state, const pbpm::ModelTables<double>&,
+                                                   const pbpm::Scene& scene) {
+  return pbpm::makeCudaBackend<double>(state, scene);
+}
+#endif
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace pbpm;
+  CLI::App app{"bpm-run: run a bonded-particle scene (scene.toml, docs/scene.md) and write results.h5 "
+               "(docs/results.md)"};
+  RunOptions opt;
+  std::string backend = "cpu";
+  int threads = 0;
+  app.add_option("--scene", opt.scene, "scene file (TOML); optional with --restart (the stored scene is used)");
+  app.add_option("--structure", opt.structure, "structure.h5 (ct2bpm build): particles and bonds");
+  app.add_option("--out", opt.out, "results file (.h5); <stem>.xdmf and <stem>.history.csv go next to it")->required();
+  app.add_option("--backend", backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
+  app.add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--restart", opt.restart, "continue from the checkpoint of this results file");
+  app.add_flag("-q,--quiet", opt.quiet, "no progress output");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : kExitBadInput;
+  }
+  std::unique_ptr<tbb::global_control> tc;
+  if (threads > 0)
+    tc = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+  Progress::installSignalHandlers();
+  try {
+    if (backend == "cuda") {
+#ifdef PBPM_HAVE_CUDA_BACKEND
+      if (!cudaAvailable())
+        throw InputError("--backend cuda: no usable CUDA device on this machine (driver or GPU missing)");
+      opt.backend = &cudaFactory;
+      opt.backendName = "cuda";
+#else
+      throw InputError("--backend cuda: this build has no CUDA backend (nvcc was not found when it was configured); "
+                       "use --backend cpu");
+#endif
+    }
+    const RunSummary s = runScene(opt);
+    std::fputs(s.summaryText().c_str(), stdout);
+    if (s.stopReason == "interrupted")
+      std::fprintf(stderr, "bpm-run: interrupted; %s holds a checkpoint: continue with --restart %s\n", opt.out.c_str(),
+                   opt.out.c_str());
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "bpm-run: error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const SimulationError& e) {
+    std::fprintf(stderr, "bpm-run: simulation failed: %s\n", e.what());
+    return kExitInternal;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bpm-run: internal error: %s\n", e.what());
+    return kExitInternal;
+  }
+  return kExitOk;
+}

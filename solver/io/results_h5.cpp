@@ -1,0 +1,641 @@
+#include "solver/io/results_h5.h"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "common/error.h"
+
+namespace pbpm {
+
+static_assert(sizeof(Vec3d) == 3 * sizeof(double), "Vec3d is written as N x 3 float64");
+static_assert(sizeof(ParticlePair) == 2 * sizeof(std::uint32_t), "ParticlePair is written as M x 2 uint32");
+
+// ------------------------------------------------------------------------------------------------
+// History table
+
+void HistoryTable::add(const std::string& name, const std::string& unit, bool isInteger) {
+  names.push_back(name);
+  units.push_back(unit);
+  integer.push_back(isInteger);
+  columns.emplace_back(rows());
+}
+
+int HistoryTable::index(const std::string& name) const {
+  for (std::size_t k = 0; k < names.size(); ++k)
+    if (names[k] == name) return static_cast<int>(k);
+  return -1;
+}
+
+const std::vector<double>& HistoryTable::column(const std::string& name) const {
+  const int k = index(name);
+  if (k < 0) throw std::out_of_range("history has no column '" + name + "'");
+  return columns[k];
+}
+
+void HistoryTable::truncate(std::size_t n) {
+  for (auto& c : columns)
+    if (c.size() > n) c.resize(n);
+}
+
+HistoryTable makeHistoryTable(std::size_t walls) {
+  HistoryTable h;
+  h.add("time", "s", false);
+  h.add("step", "1", true);
+  h.add("kinetic_energy", "J", false);
+  h.add("rotational_energy", "J", false);
+  h.add("bond_energy", "J", false);
+  h.add("contact_energy", "J", false);
+  h.add("total_energy", "J", false);
+  h.add("energy_budget", "J", false);
+  h.add("broken_bonds", "1", true);
+  h.add("removed_particles", "1", true);
+  h.add("max_particle_force", "N", false);
+  h.add("max_particle_torque", "N m", false);
+  for (std::size_t w = 0; w < walls; ++w)
+    for (const char* a : {"x", "y", "z"}) h.add("wall" + std::to_string(w) + "_force_" + a, "N", false);
+  return h;
+}
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// ------------------------------------------------------------------------------------------------
+// HDF5 plumbing
+
+class Hid {
+public:
+  Hid() = default;
+  Hid(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  Hid(Hid&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)), close_(o.close_) {}
+  Hid& operator=(Hid&& o) noexcept {
+    std::swap(id_, o.id_);
+    std::swap(close_, o.close_);
+    return *this;
+  }
+  ~Hid() {
+    if (id_ >= 0 && close_) close_(id_);
+  }
+  hid_t get() const { return id_; }
+  operator hid_t() const { return id_; }
+
+private:
+  hid_t id_ = H5I_INVALID_HID;
+  herr_t (*close_)(hid_t) = nullptr;
+};
+
+std::string hdf5Error() {
+  std::string text;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_UPWARD,
+      [](unsigned n, const H5E_error2_t* e, void* out) -> herr_t {
+        if (n == 0 && e->desc) *static_cast<std::string*>(out) = e->desc;
+        return 0;
+      },
+      &text);
+  H5Eclear2(H5E_DEFAULT);
+  return text.empty() ? "unknown HDF5 error" : text;
+}
+
+// Writing failures are internal/environment failures (exit 1).
+hid_t wcheck(hid_t r, const std::string& what) {
+  if (r < 0) throw std::runtime_error("results.h5: HDF5 failed to " + what + ": " + hdf5Error());
+  return r;
+}
+
+template <class E> hid_t memType();
+template <> hid_t memType<double>() { return H5T_NATIVE_DOUBLE; }
+template <> hid_t memType<std::uint64_t>() { return H5T_NATIVE_UINT64; }
+template <> hid_t memType<std::int64_t>() { return H5T_NATIVE_INT64; }
+template <> hid_t memType<std::uint32_t>() { return H5T_NATIVE_UINT32; }
+template <> hid_t memType<std::uint16_t>() { return H5T_NATIVE_UINT16; }
+template <> hid_t memType<std::uint8_t>() { return H5T_NATIVE_UINT8; }
+template <class E> hid_t fileType();
+template <> hid_t fileType<double>() { return H5T_IEEE_F64LE; }
+template <> hid_t fileType<std::uint64_t>() { return H5T_STD_U64LE; }
+template <> hid_t fileType<std::int64_t>() { return H5T_STD_I64LE; }
+template <> hid_t fileType<std::uint32_t>() { return H5T_STD_U32LE; }
+template <> hid_t fileType<std::uint16_t>() { return H5T_STD_U16LE; }
+template <> hid_t fileType<std::uint8_t>() { return H5T_STD_U8LE; }
+
+Hid group(hid_t loc, const std::string& name) {
+  if (H5Lexists(loc, name.c_str(), H5P_DEFAULT) > 0) return Hid(wcheck(H5Gopen2(loc, name.c_str(), H5P_DEFAULT), "open " + name), H5Gclose);
+  Hid lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+  H5Pset_create_intermediate_group(lcpl, 1);
+  return Hid(wcheck(H5Gcreate2(loc, name.c_str(), lcpl, H5P_DEFAULT, H5P_DEFAULT), "create " + name), H5Gclose);
+}
+
+void stringAttr(hid_t loc, const char* name, const std::string& value) {
+  if (H5Aexists(loc, name) > 0) H5Adelete(loc, name);
+  Hid type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  Hid space(H5Screate(H5S_SCALAR), H5Sclose);
+  Hid a(wcheck(H5Acreate2(loc, name, type, space, H5P_DEFAULT, H5P_DEFAULT), std::string("create attribute ") + name), H5Aclose);
+  const char* p = value.c_str();
+  wcheck(H5Awrite(a, type, &p), std::string("write attribute ") + name);
+}
+
+template <class E>
+void scalarAttr(hid_t loc, const char* name, E value) {
+  if (H5Aexists(loc, name) > 0) H5Adelete(loc, name);
+  Hid space(H5Screate(H5S_SCALAR), H5Sclose);
+  Hid a(wcheck(H5Acreate2(loc, name, fileType<E>(), space, H5P_DEFAULT, H5P_DEFAULT), std::string("create attribute ") + name),
+        H5Aclose);
+  wcheck(H5Awrite(a, memType<E>(), &value), std::string("write attribute ") + name);
+}
+
+// rows x cols (cols 0: 1-D). Extendable datasets (checkpoint, history, events) are chunked with an
+// unlimited first dimension and rewritten in place, so periodic checkpoints do not grow the file.
+template <class E>
+void put(hid_t loc, const std::string& name, const E* data, hsize_t rows, hsize_t cols, const char* units,
+         bool extendable) {
+  const int rank = cols ? 2 : 1;
+  const hsize_t dims[2] = {rows, cols};
+  Hid space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
+  Hid d;
+  if (extendable && H5Lexists(loc, name.c_str(), H5P_DEFAULT) > 0) {
+    d = Hid(wcheck(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "open " + name), H5Dclose);
+    wcheck(H5Dset_extent(d, dims), "resize " + name);
+  } else {
+    Hid dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+    H5Pset_obj_track_times(dcpl, 0);
+    Hid fspace;
+    if (extendable || rows == 0) {
+      const hsize_t maxDims[2] = {H5S_UNLIMITED, cols};
+      // 1-D: 8 KiB chunks (history grows row by row); N x 3: sized to the array (fixed sizes).
+      const hsize_t chunk[2] = {cols ? std::clamp<hsize_t>(rows, 64, 4096) : hsize_t(1024), cols};
+      H5Pset_chunk(dcpl, rank, chunk);
+      fspace = Hid(H5Screate_simple(rank, dims, maxDims), H5Sclose);
+    } else {
+      fspace = Hid(H5Screate_simple(rank, dims, nullptr), H5Sclose);
+    }
+    d = Hid(wcheck(H5Dcreate2(loc, name.c_str(), fileType<E>(), fspace, H5P_DEFAULT, dcpl, H5P_DEFAULT), "create " + name),
+            H5Dclose);
+    if (units) stringAttr(d, "units", units);
+  }
+  if (rows > 0) wcheck(H5Dwrite(d, memType<E>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
+}
+
+template <class E>
+void put(hid_t loc, const std::string& name, const std::vector<E>& v, const char* units, bool ext) {
+  put(loc, name, v.data(), v.size(), 0, units, ext);
+}
+void put(hid_t loc, const std::string& name, const std::vector<Vec3d>& v, const char* units, bool ext) {
+  put(loc, name, reinterpret_cast<const double*>(v.data()), v.size(), 3, units, ext);
+}
+void put(hid_t loc, const std::string& name, const std::vector<ParticlePair>& v, bool ext) {
+  put(loc, name, reinterpret_cast<const std::uint32_t*>(v.data()), v.size(), 2, "1", ext);
+}
+
+// Reading (bad input: exit 2).
+class Reader {
+public:
+  Reader(hid_t file, std::string where) : f_(file), where_(std::move(where)) {}
+  bool exists(const std::string& path) const {
+    // Every link of the path must exist (H5Lexists does not check intermediate ones).
+    std::string sofar;
+    std::stringstream ss(path);
+    for (std::string part; std::getline(ss, part, '/');) {
+      if (part.empty()) continue;
+      sofar += "/" + part;
+      if (H5Lexists(f_, sofar.c_str(), H5P_DEFAULT) <= 0) return false;
+    }
+    return true;
+  }
+  [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+    throw InputError(where_ + ": " + path + " " + what);
+  }
+  template <class E>
+  std::vector<E> read(const std::string& path, hsize_t cols, hsize_t rows = ~hsize_t(0)) const {
+    if (!exists(path)) fail(path, "is missing; expected a results file with a checkpoint (bpm-run --out)");
+    Hid d(H5Dopen2(f_, path.c_str(), H5P_DEFAULT), H5Dclose);
+    Hid space(H5Dget_space(d), H5Sclose);
+    const int rank = H5Sget_simple_extent_ndims(space);
+    hsize_t dims[2] = {0, 0};
+    if (rank != (cols ? 2 : 1)) fail(path, "has rank " + std::to_string(rank) + "; expected " + std::to_string(cols ? 2 : 1));
+    H5Sget_simple_extent_dims(space, dims, nullptr);
+    if (cols && dims[1] != cols) fail(path, "has " + std::to_string(dims[1]) + " columns; expected " + std::to_string(cols));
+    if (rows != ~hsize_t(0) && dims[0] != rows)
+      fail(path, "has " + std::to_string(dims[0]) + " rows; expected " + std::to_string(rows));
+    std::vector<E> out(dims[0] * (cols ? cols : 1));
+    if (!out.empty() && H5Dread(d, memType<E>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+      fail(path, "cannot be read: " + hdf5Error());
+    return out;
+  }
+  std::vector<Vec3d> vec3(const std::string& path, hsize_t rows = ~hsize_t(0)) const {
+    const std::vector<double> v = read<double>(path, 3, rows);
+    std::vector<Vec3d> out(v.size() / 3);
+    for (std::size_t k = 0; k < out.size(); ++k) out[k] = {v[3 * k], v[3 * k + 1], v[3 * k + 2]};
+    return out;
+  }
+  std::vector<ParticlePair> pairs(const std::string& path, hsize_t rows = ~hsize_t(0)) const {
+    const std::vector<std::uint32_t> v = read<std::uint32_t>(path, 2, rows);
+    std::vector<ParticlePair> out(v.size() / 2);
+    for (std::size_t k = 0; k < out.size(); ++k) out[k] = {v[2 * k], v[2 * k + 1]};
+    return out;
+  }
+  template <class E>
+  E attr(const std::string& obj, const char* name) const {
+    Hid o(H5Oopen(f_, obj.c_str(), H5P_DEFAULT), H5Oclose);
+    if (o < 0 || H5Aexists(o, name) <= 0) fail(obj, std::string("has no attribute ") + name);
+    Hid a(H5Aopen(o, name, H5P_DEFAULT), H5Aclose);
+    E v{};
+    if (H5Aread(a, memType<E>(), &v) < 0) fail(obj, std::string("attribute ") + name + " cannot be read");
+    return v;
+  }
+  std::string stringAttr(const std::string& obj, const char* name) const {
+    Hid o(H5Oopen(f_, obj.c_str(), H5P_DEFAULT), H5Oclose);
+    if (o < 0 || H5Aexists(o, name) <= 0) return "";
+    Hid a(H5Aopen(o, name, H5P_DEFAULT), H5Aclose);
+    Hid type(H5Aget_type(a), H5Tclose);
+    if (H5Tget_class(type) != H5T_STRING) fail(obj, std::string("attribute ") + name + " is not a string");
+    std::string out;
+    if (H5Tis_variable_str(type) > 0) {
+      Hid mem(H5Tcopy(H5T_C_S1), H5Tclose);
+      H5Tset_size(mem, H5T_VARIABLE);
+      H5Tset_cset(mem, H5Tget_cset(type));
+      char* p = nullptr;
+      if (H5Aread(a, mem, &p) < 0) fail(obj, std::string("attribute ") + name + " cannot be read");
+      if (p) out = p;
+      Hid space(H5Aget_space(a), H5Sclose);
+      H5Dvlen_reclaim(mem, space, H5P_DEFAULT, &p);
+    } else {
+      out.resize(H5Tget_size(type));
+      H5Aread(a, type, out.data());
+      out = out.c_str();
+    }
+    return out;
+  }
+
+private:
+  hid_t f_;
+  std::string where_;
+};
+
+std::string snapshotName(std::size_t index) {
+  char b[32];
+  std::snprintf(b, sizeof b, "/snapshots/%06zu", index);
+  return b;
+}
+
+std::vector<std::uint8_t> brokenFlags(const std::vector<std::uint8_t>& status) {
+  std::vector<std::uint8_t> out(status.size());
+  for (std::size_t k = 0; k < status.size(); ++k) out[k] = status[k] != kBondIntact;
+  return out;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------
+// Writer
+
+ResultsWriter::ResultsWriter(const std::string& path, const ResultsInfo& info, const State<double>& s) : path_(path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+  H5Pset_obj_track_times(fcpl, 0);
+  file_ = wcheck(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT), "create " + path);
+  const hid_t f = file_;
+  stringAttr(f, "format", "pelletbpm-results");
+  scalarAttr<std::int64_t>(f, "format_version", kResultsFormatVersion);
+  stringAttr(f, "units", "SI (m, kg, s, N, N m, J, rad/s)");
+  stringAttr(f, "scene", info.scene);
+  stringAttr(f, "scene_file", info.sceneFile);
+  stringAttr(f, "structure_file", info.structureFile);
+  stringAttr(f, "backend", info.backend);
+  stringAttr(f, "restarted_from", info.restartedFrom);
+  scalarAttr<std::int64_t>(f, "complete", 0);
+  stringAttr(f, "stop_reason", "running");
+  Hid topo = group(f, "topology");
+  std::vector<std::int64_t> pair(2 * s.bonds.size()), poly(s.particles.size());
+  for (std::size_t k = 0; k < s.bonds.size(); ++k) pair[2 * k] = s.bonds.pair[k].i, pair[2 * k + 1] = s.bonds.pair[k].j;
+  for (std::size_t k = 0; k < poly.size(); ++k) poly[k] = static_cast<std::int64_t>(k);
+  put(topo, "bond_pair", pair.data(), s.bonds.size(), 2, "1", false);
+  put(topo, "polyvertex", poly, "1", false);
+  group(f, "snapshots");
+}
+
+ResultsWriter::~ResultsWriter() {
+  if (file_ >= 0) H5Fclose(file_);
+}
+
+void ResultsWriter::snapshot(const State<double>& s) {
+  const std::size_t index = snapshots_.size();
+  Hid g = group(file_, snapshotName(index));
+  scalarAttr<double>(g, "time", s.time);
+  scalarAttr<std::uint64_t>(g, "step", s.step);
+  Hid p = group(g, "particles");
+  const ParticleArrays<double>& q = s.particles;
+  put(p, "position", q.position, "m", false);
+  put(p, "velocity", q.velocity, "m/s", false);
+  put(p, "angular_velocity", q.angularVelocity, "rad/s", false);
+  put(p, "force", q.force, "N", false);
+  put(p, "torque", q.torque, "N m", false);
+  put(p, "radius", q.radius, "m", false);
+  put(p, "mass", q.mass, "kg", false);
+  put(p, "flags", q.flags, "1", false);
+  Hid b = group(g, "bonds");
+  put(b, "radius", s.bonds.radius, "m", false);
+  put(b, "rest_length", s.bonds.restLength, "m", false);
+  put(b, "status", s.bonds.status, "1", false);
+  put(b, "broken", brokenFlags(s.bonds.status), "1", false);
+  std::vector<Vec3d> wallPoint;
+  for (const auto& w : s.walls.plane) wallPoint.push_back(w.point);
+  Hid w = group(g, "walls");
+  put(w, "point", wallPoint, "m", false);
+  snapshots_.push_back({index, s.step, s.time});
+}
+
+void ResultsWriter::copySnapshots(const std::string& from, std::uint64_t maxStep,
+                                  const std::function<bool(std::uint64_t, double)>& keep) {
+  Hid src(H5Fopen(from.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (src < 0) throw InputError(from + ": cannot be opened as HDF5 to copy its snapshots");
+  Reader r(src, from);
+  for (std::size_t k = 0;; ++k) {
+    const std::string name = snapshotName(k);
+    if (!r.exists(name)) break;
+    const auto step = r.attr<std::uint64_t>(name, "step");
+    if (step > maxStep) break;
+    const double time = r.attr<double>(name, "time");
+    if (!keep(step, time)) continue;
+    const std::string to = snapshotName(snapshots_.size());
+    wcheck(H5Ocopy(src, name.c_str(), file_, to.c_str(), H5P_DEFAULT, H5P_DEFAULT), "copy " + name + " from " + from);
+    snapshots_.push_back({snapshots_.size(), step, time});
+  }
+}
+
+void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const HistoryTable& h) {
+  const hid_t f = file_;
+  Hid hist = group(f, "history");
+  for (std::size_t c = 0; c < h.names.size(); ++c) {
+    if (h.integer[c]) {
+      std::vector<std::uint64_t> v(h.columns[c].begin(), h.columns[c].end());
+      put(hist, h.names[c], v, h.units[c].c_str(), true);
+    } else {
+      put(hist, h.names[c], h.columns[c], h.units[c].c_str(), true);
+    }
+  }
+  {
+    Hid e = group(f, "events/broken_bonds");
+    std::vector<std::uint64_t> step;
+    std::vector<double> time;
+    std::vector<std::uint32_t> bond;
+    std::vector<std::uint8_t> mode;
+    std::vector<Vec3d> pos;
+    for (const BreakEvent& b : log.broken)
+      step.push_back(b.step), time.push_back(b.time), bond.push_back(b.bond), mode.push_back(b.mode),
+          pos.push_back(b.position);
+    put(e, "step", step, "1", true);
+    put(e, "time", time, "s", true);
+    put(e, "bond", bond, "1", true);
+    put(e, "mode", mode, "1", true);
+    put(e, "position", pos, "m", true);
+  }
+  {
+    Hid e = group(f, "events/removed_particles");
+    std::vector<std::uint64_t> step;
+    std::vector<double> time;
+    std::vector<std::uint32_t> particle;
+    std::vector<Vec3d> pos;
+    for (const RemovalEvent& r : log.removed)
+      step.push_back(r.step), time.push_back(r.time), particle.push_back(r.particle), pos.push_back(r.position);
+    put(e, "step", step, "1", true);
+    put(e, "time", time, "s", true);
+    put(e, "particle", particle, "1", true);
+    put(e, "position", pos, "m", true);
+  }
+  Hid c = group(f, "checkpoint");
+  scalarAttr<double>(c, "time", s.time);
+  scalarAttr<std::uint64_t>(c, "step", s.step);
+  scalarAttr<double>(c, "energy_budget", log.energyBudget);
+  scalarAttr<std::uint64_t>(c, "history_rows", h.rows());
+  scalarAttr<std::uint64_t>(c, "snapshots", snapshots_.size());
+  stringAttr(c, "precision", "float64");
+  const ParticleArrays<double>& q = s.particles;
+  Hid p = group(c, "particles");
+  put(p, "position", q.position, "m", true);
+  put(p, "velocity", q.velocity, "m/s", true);
+  put(p, "angular_velocity", q.angularVelocity, "rad/s", true);
+  put(p, "force", q.force, "N", true);
+  put(p, "torque", q.torque, "N m", true);
+  put(p, "radius", q.radius, "m", true);
+  put(p, "mass", q.mass, "kg", true);
+  put(p, "inertia", q.inertia, "kg m^2", true);
+  put(p, "material", q.material, "1", true);
+  put(p, "flags", q.flags, "1", true);
+  const BondArrays<double>& b = s.bonds;
+  Hid bg = group(c, "bonds");
+  put(bg, "pair", b.pair, true);
+  put(bg, "radius", b.radius, "m", true);
+  put(bg, "rest_length", b.restLength, "m", true);
+  put(bg, "material", b.material, "1", true);
+  put(bg, "axis", b.axis, "1", true);
+  put(bg, "shear_force", b.shearForce, "N", true);
+  put(bg, "bending_moment", b.bendingMoment, "N m", true);
+  put(bg, "torsion_moment", b.torsionMoment, "N m", true);
+  put(bg, "status", b.status, "1", true);
+  Hid wg = group(c, "walls");
+  std::vector<Vec3d> point, normal, velocity;
+  for (const auto& w : s.walls.plane) point.push_back(w.point), normal.push_back(w.normal), velocity.push_back(w.velocity);
+  put(wg, "point", point, "m", true);
+  put(wg, "normal", normal, "1", true);
+  put(wg, "velocity", velocity, "m/s", true);
+  put(wg, "material", s.walls.material, "1", true);
+  put(c, "wall_shear", s.wallShear, "m", true);
+  Hid cg = group(c, "contacts");
+  put(cg, "pair", s.contacts.pair, true);
+  put(cg, "shear", s.contacts.shear, "m", true);
+  wcheck(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush " + path_);
+}
+
+void ResultsWriter::finish(bool complete, const std::string& stopReason) {
+  scalarAttr<std::int64_t>(file_, "complete", complete ? 1 : 0);
+  stringAttr(file_, "stop_reason", stopReason);
+  const hid_t f = file_;
+  file_ = -1;
+  wcheck(H5Fclose(f), "close " + path_);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Reader
+
+Checkpoint readCheckpoint(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw InputError("restart file '" + path + "' does not exist (--restart)");
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(path + ": not an HDF5 file; expected a results.h5 of bpm-run (--restart)");
+  Hid f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (f < 0) throw InputError(path + ": cannot be opened: " + hdf5Error());
+  Reader r(f, path);
+  if (r.stringAttr("/", "format") != "pelletbpm-results")
+    throw InputError(path + ": attribute format is '" + r.stringAttr("/", "format") + "'; expected 'pelletbpm-results'");
+  if (!r.exists("/checkpoint")) r.fail("/checkpoint", "is missing; the run wrote no checkpoint");
+  Checkpoint cp;
+  cp.scene = r.stringAttr("/", "scene");
+  cp.sceneFile = r.stringAttr("/", "scene_file");
+  cp.structureFile = r.stringAttr("/", "structure_file");
+  State<double>& s = cp.state;
+  s.time = r.attr<double>("/checkpoint", "time");
+  s.step = r.attr<std::uint64_t>("/checkpoint", "step");
+  cp.log.energyBudget = r.attr<double>("/checkpoint", "energy_budget");
+  const std::string P = "/checkpoint/particles/", B = "/checkpoint/bonds/", W = "/checkpoint/walls/";
+  ParticleArrays<double>& p = s.particles;
+  p.position = r.vec3(P + "position");
+  const hsize_t n = p.position.size();
+  p.velocity = r.vec3(P + "velocity", n);
+  p.angularVelocity = r.vec3(P + "angular_velocity", n);
+  p.force = r.vec3(P + "force", n);
+  p.torque = r.vec3(P + "torque", n);
+  p.radius = r.read<double>(P + "radius", 0, n);
+  p.mass = r.read<double>(P + "mass", 0, n);
+  p.inertia = r.read<double>(P + "inertia", 0, n);
+  p.material = r.read<std::uint16_t>(P + "material", 0, n);
+  p.flags = r.read<std::uint8_t>(P + "flags", 0, n);
+  BondArrays<double>& b = s.bonds;
+  b.pair = r.pairs(B + "pair");
+  const hsize_t m = b.pair.size();
+  b.radius = r.read<double>(B + "radius", 0, m);
+  b.restLength = r.read<double>(B + "rest_length", 0, m);
+  b.material = r.read<std::uint16_t>(B + "material", 0, m);
+  b.axis = r.vec3(B + "axis", m);
+  b.shearForce = r.vec3(B + "shear_force", m);
+  b.bendingMoment = r.vec3(B + "bending_moment", m);
+  b.torsionMoment = r.read<double>(B + "torsion_moment", 0, m);
+  b.status = r.read<std::uint8_t>(B + "status", 0, m);
+  const std::vector<Vec3d> point = r.vec3(W + "point");
+  const hsize_t w = point.size();
+  const std::vector<Vec3d> normal = r.vec3(W + "normal", w), velocity = r.vec3(W + "velocity", w);
+  for (hsize_t k = 0; k < w; ++k) s.walls.plane.push_back({point[k], normal[k], velocity[k]});
+  s.walls.material = r.read<std::uint16_t>(W + "material", 0, w);
+  s.walls.name.assign(w, "");
+  s.wallShear = r.vec3("/checkpoint/wall_shear", n * w);
+  s.contacts.pair = r.pairs("/checkpoint/contacts/pair");
+  s.contacts.shear = r.vec3("/checkpoint/contacts/shear", s.contacts.pair.size());
+
+  const std::vector<std::uint64_t> bs = r.read<std::uint64_t>("/events/broken_bonds/step", 0);
+  const std::vector<double> bt = r.read<double>("/events/broken_bonds/time", 0, bs.size());
+  const std::vector<std::uint32_t> bb = r.read<std::uint32_t>("/events/broken_bonds/bond", 0, bs.size());
+  const std::vector<std::uint8_t> bm = r.read<std::uint8_t>("/events/broken_bonds/mode", 0, bs.size());
+  const std::vector<Vec3d> bp = r.vec3("/events/broken_bonds/position", bs.size());
+  for (std::size_t k = 0; k < bs.size(); ++k) cp.log.broken.push_back({bs[k], bt[k], bb[k], bm[k], bp[k]});
+  const std::vector<std::uint64_t> rs = r.read<std::uint64_t>("/events/removed_particles/step", 0);
+  const std::vector<double> rt = r.read<double>("/events/removed_particles/time", 0, rs.size());
+  const std::vector<std::uint32_t> rp = r.read<std::uint32_t>("/events/removed_particles/particle", 0, rs.size());
+  const std::vector<Vec3d> rx = r.vec3("/events/removed_particles/position", rs.size());
+  for (std::size_t k = 0; k < rs.size(); ++k) cp.log.removed.push_back({rs[k], rt[k], rp[k], rx[k]});
+
+  const auto rows = r.attr<std::uint64_t>("/checkpoint", "history_rows");
+  cp.history = makeHistoryTable(w);
+  for (std::size_t c = 0; c < cp.history.names.size(); ++c)
+    cp.history.columns[c] = r.read<double>("/history/" + cp.history.names[c], 0, rows);
+  return cp;
+}
+
+// ------------------------------------------------------------------------------------------------
+// Sidecars
+
+namespace {
+
+std::string xmlEscape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+void item(std::ostream& o, const std::string& h5, const std::string& path, const std::string& dims, const char* type,
+          int precision) {
+  o << "          <DataItem Dimensions=\"" << dims << "\" NumberType=\"" << type << "\" Precision=\"" << precision
+    << "\" Format=\"HDF\">" << h5 << ':' << path << "</DataItem>\n";
+}
+
+void attribute(std::ostream& o, const std::string& h5, const char* name, const char* kind, const char* center,
+               const std::string& path, const std::string& dims, const char* type = "Float", int precision = 8) {
+  o << "        <Attribute Name=\"" << name << "\" AttributeType=\"" << kind << "\" Center=\"" << center << "\">\n";
+  item(o, h5, path, dims, type, precision);
+  o << "        </Attribute>\n";
+}
+
+std::string num(double v) {
+  char buf[40];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+}  // namespace
+
+std::string resultsXdmf(const std::vector<SnapshotInfo>& snaps, std::size_t n, std::size_t m, const std::string& file) {
+  const std::string h5 = xmlEscape(file), N = std::to_string(n), M = std::to_string(m);
+  std::ostringstream o;
+  o << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
+    << "    <Grid Name=\"run\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const SnapshotInfo& s : snaps) {
+    char base[32];
+    std::snprintf(base, sizeof base, "/snapshots/%06zu", s.index);
+    const std::string g = base;
+    o << "    <Grid Name=\"snapshot " << s.index << "\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
+      << "      <Time Value=\"" << num(s.time) << "\"/>\n"
+      << "      <Grid Name=\"particles\" GridType=\"Uniform\">\n"
+      << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\" NodesPerElement=\"1\">\n";
+    item(o, h5, "/topology/polyvertex", N, "Int", 8);
+    o << "        </Topology>\n        <Geometry GeometryType=\"XYZ\">\n";
+    item(o, h5, g + "/particles/position", N + " 3", "Float", 8);
+    o << "        </Geometry>\n";
+    attribute(o, h5, "radius", "Scalar", "Node", g + "/particles/radius", N);
+    attribute(o, h5, "velocity", "Vector", "Node", g + "/particles/velocity", N + " 3");
+    attribute(o, h5, "angular_velocity", "Vector", "Node", g + "/particles/angular_velocity", N + " 3");
+    attribute(o, h5, "force", "Vector", "Node", g + "/particles/force", N + " 3");
+    attribute(o, h5, "flags", "Scalar", "Node", g + "/particles/flags", N, "UChar", 1);
+    o << "      </Grid>\n";
+    if (m > 0) {  // an empty Polyline topology makes readers fail
+      o << "      <Grid Name=\"bonds\" GridType=\"Uniform\">\n"
+        << "        <Topology TopologyType=\"Polyline\" NumberOfElements=\"" << M << "\" NodesPerElement=\"2\">\n";
+      item(o, h5, "/topology/bond_pair", M + " 2", "Int", 8);
+      o << "        </Topology>\n        <Geometry GeometryType=\"XYZ\">\n";
+      item(o, h5, g + "/particles/position", N + " 3", "Float", 8);
+      o << "        </Geometry>\n";
+      attribute(o, h5, "bond_radius", "Scalar", "Cell", g + "/bonds/radius", M);
+      attribute(o, h5, "broken", "Scalar", "Cell", g + "/bonds/broken", M, "UChar", 1);
+      o << "      </Grid>\n";
+    }
+    o << "    </Grid>\n";
+  }
+  o << "    </Grid>\n  </Domain>\n</Xdmf>\n";
+  return o.str();
+}
+
+std::string historyCsv(const HistoryTable& h) {
+  std::string out;
+  for (std::size_t c = 0; c < h.names.size(); ++c)
+    out += (c ? "," : "") + h.names[c] + " [" + h.units[c] + "]";
+  out += "\n";
+  char buf[40];
+  for (std::size_t r = 0; r < h.rows(); ++r) {
+    for (std::size_t c = 0; c < h.names.size(); ++c) {
+      if (c) out += ",";
+      const double v = h.columns[c][r];
+      if (h.integer[c]) out += std::to_string(static_cast<std::uint64_t>(v));
+      else if (std::isnan(v)) out += "nan";
+      else out.append(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace pbpm

@@ -1,0 +1,110 @@
+#pragma once
+// results.h5 of bpm-run (DESIGN.md "Results file" contract; docs/results.md describes every dataset)
+// with its .xdmf sidecar (ParaView) and history.csv. HDF5 C API, serial: one thread at a time.
+//
+//   /                 attributes: format = "pelletbpm-results", format_version, units, scene (the
+//                     resolved scene, TOML), scene_file, structure_file, backend, complete (0/1),
+//                     stop_reason
+//   /history/<column> 1-D, one row per record (HistoryTable); each has a "units" attribute
+//   /topology/        bond_pair (M x 2 int64), polyvertex (N int64): shared by all snapshots
+//   /snapshots/NNNNNN/ attributes time, step; particles/{position, velocity, angular_velocity,
+//                     force, torque, radius, mass, active}, bonds/{radius, rest_length, status,
+//                     broken}, walls/point
+//   /events/          broken_bonds/{step, time, bond, mode, position},
+//                     removed_particles/{step, time, particle, position}
+//   /checkpoint/      the full State<double> (particles, bonds incl. frames and incremental loads,
+//                     walls, contact pairs and tangential history, wall tangential history), its
+//                     time and step, the event logs and the energy watch: enough to continue
+//                     bit-for-bit on the CPU backend; attribute history_rows (the /history rows
+//                     written with it)
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "solver/simulation.h"
+#include "solver/state.h"
+
+namespace pbpm {
+
+inline constexpr int kResultsFormatVersion = 1;
+
+// History columns, all stored as double in memory (step counts are exact below 2^53); `integer`
+// columns are written as uint64.
+struct HistoryTable {
+  std::vector<std::string> names, units;
+  std::vector<bool> integer;
+  std::vector<std::vector<double>> columns;
+
+  void add(const std::string& name, const std::string& unit, bool isInteger);
+  std::size_t rows() const { return columns.empty() ? 0 : columns[0].size(); }
+  int index(const std::string& name) const;  // -1 when absent
+  const std::vector<double>& column(const std::string& name) const;  // throws std::out_of_range
+  void truncate(std::size_t rows);
+};
+
+// The standard columns: time, step, kinetic_energy, rotational_energy, bond_energy, contact_energy,
+// total_energy, energy_budget (the blow-up watch's reference: initial energy + a floor + the work
+// bound put in so far), broken_bonds, removed_particles, max_particle_force, max_particle_torque,
+// wall<i>_force_{x,y,z} per wall.
+HistoryTable makeHistoryTable(std::size_t walls);
+
+struct ResultsInfo {
+  std::string scene;          // resolved scene (TOML)
+  std::string sceneFile, structureFile, backend, restartedFrom;
+};
+
+struct SnapshotInfo {
+  std::size_t index = 0;
+  std::uint64_t step = 0;
+  double time = 0;
+};
+
+class ResultsWriter {
+public:
+  // Creates `path` (truncating) and writes the root attributes and /topology of `initial`.
+  ResultsWriter(const std::string& path, const ResultsInfo& info, const State<double>& initial);
+  ~ResultsWriter();
+  ResultsWriter(const ResultsWriter&) = delete;
+  ResultsWriter& operator=(const ResultsWriter&) = delete;
+
+  void snapshot(const State<double>& s);
+  // Copies the snapshots of another results file (a restart's): those with step <= maxStep for
+  // which keep(step, time) is true (a continued run drops the off-schedule one written at the stop).
+  void copySnapshots(const std::string& from, std::uint64_t maxStep,
+                     const std::function<bool(std::uint64_t, double)>& keep);
+  const std::vector<SnapshotInfo>& snapshots() const { return snapshots_; }
+
+  // (Re)writes /history, /events and /checkpoint, then flushes the file to disk so that it is a
+  // valid, restartable file from here on.
+  void checkpoint(const State<double>& s, const RunLog& log, const HistoryTable& history);
+  // Final attributes; closes the file (errors surface here, e.g. a full disk).
+  void finish(bool complete, const std::string& stopReason);
+
+private:
+  std::string path_;
+  long long file_ = -1;
+  std::vector<SnapshotInfo> snapshots_;
+};
+
+struct Checkpoint {
+  State<double> state;
+  RunLog log;
+  HistoryTable history;       // the rows up to the checkpoint
+  std::string scene;          // the resolved scene it ran
+  std::string sceneFile, structureFile;
+};
+
+// Reads the /checkpoint (and /history) of a results file. InputError naming the file and the
+// dataset for anything missing or inconsistent.
+Checkpoint readCheckpoint(const std::string& path);
+
+// The .xdmf sidecar: a temporal collection of the snapshots, each with the particles as a
+// polyvertex (point fields) and the bonds as 2-node polylines (cell fields).
+std::string resultsXdmf(const std::vector<SnapshotInfo>& snapshots, std::size_t particles, std::size_t bonds,
+                        const std::string& h5FileName);
+
+// history.csv: a header line of "name [unit]" and one line per row (round-trip precision).
+std::string historyCsv(const HistoryTable& h);
+
+}  // namespace pbpm

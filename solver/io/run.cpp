@@ -1,0 +1,274 @@
+#include "solver/io/run.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <sstream>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "common/progress.h"
+#include "common/sha256.h"
+#include "solver/io/results_h5.h"
+#include "solver/io/scene_toml.h"
+#include "structure/structure_io.h"
+
+namespace pbpm {
+namespace {
+
+namespace fs = std::filesystem;
+
+void writeText(const fs::path& path, const std::string& text) {
+  AtomicOutput out(path);
+  {
+    std::ofstream f(out.tmp(), std::ios::binary);
+    f << text;
+    f.close();
+    if (!f) throw std::runtime_error(path.string() + ": write failed");
+  }
+  out.commit();
+}
+
+// Interval due: step multiple, or the time crossed a multiple of the interval in the last step.
+bool due(std::uint64_t everySteps, double everyTime, std::uint64_t step, double t, double tPrev) {
+  if (everySteps && step % everySteps == 0) return true;
+  return everyTime > 0 && std::floor(t / everyTime) > std::floor(tPrev / everyTime);
+}
+
+std::string stopReason(const RunConfig& c, const Simulation<double>& sim) {
+  const StopCriteria& s = c.stop;
+  const double dt = sim.dt();
+  if (s.endTime > 0 && s.endTime - sim.time() <= 1e-9 * dt) return "end_time";
+  if (s.maxSteps && sim.stepCount() >= s.maxSteps) return "max_steps";
+  const std::size_t bonds = sim.state().bonds.size();
+  if (s.brokenBondFraction > 0 && bonds &&
+      double(sim.breakEvents().size()) >= s.brokenBondFraction * double(bonds))
+    return "broken_bond_fraction";
+  if (s.kineticEnergyBelow > 0 && sim.time() >= s.kineticEnergyAfter && sim.lastStep().kineticEnergy < s.kineticEnergyBelow)
+    return "kinetic_energy";
+  return "";
+}
+
+void record(HistoryTable& h, Simulation<double>& sim, bool elastic) {
+  sim.syncToHost();
+  const StepStats& st = sim.lastStep();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const Energies e = elastic ? sim.energies() : Energies{nan, nan, nan, nan};
+  const ParticleArrays<double>& p = sim.state().particles;
+  double maxF = 0, maxT = 0;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    if (!p.active(k)) continue;
+    maxF = std::max(maxF, norm(p.force[k]));
+    maxT = std::max(maxT, norm(p.torque[k]));
+  }
+  std::vector<double> row = {sim.time(),
+                             double(sim.stepCount()),
+                             st.kineticEnergy,
+                             st.rotationalEnergy,
+                             e.bond,
+                             e.contact,
+                             st.kineticEnergy + e.bond + e.contact,
+                             sim.runLog().energyBudget,
+                             double(sim.breakEvents().size()),
+                             double(sim.removalEvents().size()),
+                             maxF,
+                             maxT};
+  for (const Vec3d& f : sim.wallForces()) row.insert(row.end(), {f.x, f.y, f.z});
+  if (row.size() != h.columns.size()) throw std::logic_error("history row has the wrong number of columns");
+  for (std::size_t c = 0; c < row.size(); ++c) h.columns[c].push_back(row[c]);
+}
+
+std::string fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+}  // namespace
+
+std::string RunSummary::summaryText() const {
+  std::ostringstream o;
+  o << "bpm-run: stopped (" << stopReason << ") at step " << totalSteps << ", t = " << fmt("%.6g", simulatedTime)
+    << " s; " << steps << " steps in this run, dt = " << fmt("%.4g", dt) << " s (critical estimate "
+    << fmt("%.4g", criticalDt) << " s)\n";
+  o << "  wall time " << fmt("%.3f", wallSeconds) << " s";
+  if (bonds) o << ", " << fmt("%.2f", nsPerBondStep) << " ns per bond-step";
+  o << " (" << particles << " particles, " << bonds << " bonds)\n";
+  o << "  broken bonds " << brokenBonds << " of " << bonds;
+  if (bonds) o << " (" << fmt("%.3g", 100.0 * double(brokenBonds) / double(bonds)) << " %)";
+  o << ", removed particles " << removedParticles << "\n";
+  o << "  energy balance: start " << fmt("%.6g", energyStart) << " J, end " << fmt("%.6g", energyEnd)
+    << " J, work put in <= " << fmt("%.6g", workBound) << " J; dissipated or released by breakage >= "
+    << fmt("%.6g", energyStart + workBound - energyEnd) << " J (relative change of the total "
+    << fmt("%.3g", energyStart != 0 ? energyEnd / energyStart - 1 : 0.0) << ")\n";
+  return o.str();
+}
+
+RunSummary runScene(const RunOptions& opt) {
+  if (opt.out.empty()) throw InputError("--out: missing; expected the results file name (results.h5)");
+  if (fs::path(opt.out).extension() != ".h5")
+    throw InputError("--out '" + opt.out + "': expected a file name ending in .h5");
+  requireWritableParent(opt.out, "--out");
+
+  std::optional<Checkpoint> cp;
+  RunConfig cfg;
+  if (!opt.restart.empty()) {
+    if (fs::weakly_canonical(opt.restart) == fs::weakly_canonical(opt.out))
+      throw InputError("--restart '" + opt.restart + "': expected a file other than --out");
+    cp = readCheckpoint(opt.restart);
+    cfg = opt.scene.empty() ? parseSceneText(cp->scene, opt.restart + " (its stored scene)") : parseSceneFile(opt.scene);
+  } else {
+    if (opt.scene.empty()) throw InputError("--scene: missing; expected a scene file (scene.toml)");
+    cfg = parseSceneFile(opt.scene);
+  }
+  if (!opt.structure.empty()) {
+    cfg.structure.used = true;
+    cfg.structure.file = opt.structure;
+  }
+  if (cfg.structure.used) {
+    const std::string& f = cfg.structure.file;
+    if (f.empty())
+      throw InputError(cfg.sceneFile + ": [structure] needs a structure file: give --structure or structure.file");
+    std::error_code ec;
+    if (!fs::is_regular_file(f, ec)) throw InputError("structure file '" + f + "' does not exist (--structure / structure.file)");
+    if (!cfg.scene.particles.empty())
+      throw InputError(cfg.sceneFile + ": --structure '" + f +
+                       "' given, but the scene has its own [[particle]]/[[block]] particles; expected one source");
+    applyStructure(cfg, readStructure(f), sha256File(f));
+  }
+  resolveScene(cfg);
+
+  std::optional<Simulation<double>> simHolder;
+  try {
+    simHolder.emplace(cfg.scene, opt.backend);
+  } catch (const InputError& e) {
+    // Simulation's own message (the limit and how it was estimated), in the scene file's terms.
+    std::string m = e.what();
+    for (const auto& [from, to] : {std::pair<std::string, std::string>{"scene: timestep.dt", cfg.sceneFile + ": time.dt"},
+                                   {"timestep.allowAboveCritical", "time.allow_above_critical = true"}})
+      if (const auto at = m.find(from); at != std::string::npos) m.replace(at, from.size(), to);
+    throw InputError(m);
+  }
+  Simulation<double>& sim = *simHolder;
+  HistoryTable history = makeHistoryTable(cfg.scene.walls.size());
+  if (cp) {
+    State<double>& saved = cp->state;
+    const State<double>& now = sim.state();
+    if (saved.particles.size() != now.particles.size() || saved.bonds.size() != now.bonds.size() ||
+        saved.walls.size() != now.walls.size())
+      throw InputError("--restart '" + opt.restart + "': its checkpoint has " + std::to_string(saved.particles.size()) +
+                       " particles, " + std::to_string(saved.bonds.size()) + " bonds and " +
+                       std::to_string(saved.walls.size()) + " walls; the scene has " +
+                       std::to_string(now.particles.size()) + ", " + std::to_string(now.bonds.size()) + " and " +
+                       std::to_string(now.walls.size()));
+    saved.walls.name = now.walls.name;
+    sim.restore(saved, cp->log);
+    history = cp->history;
+  }
+
+  ResultsInfo info;
+  info.scene = resolvedSceneToml(cfg);
+  info.sceneFile = cfg.sceneFile;
+  info.structureFile = cfg.structure.file;
+  info.backend = sim.backendName();
+  info.restartedFrom = opt.restart;
+  const fs::path outPath(opt.out);
+  AtomicOutput h5(outPath);
+  std::optional<ResultsWriter> writer;
+  writer.emplace(h5.tmp().string(), info, sim.state());
+  const bool elastic = cfg.output.elasticEnergy;
+  const OutputSettings& out = cfg.output;
+  if (cp) {
+    // The earlier run wrote a record and a snapshot where it stopped; off the schedule, they are
+    // left out of the continued series, so that it is the uninterrupted run's.
+    const double dt = sim.dt();
+    const auto scheduled = [dt](std::uint64_t every, double everyTime, std::uint64_t step, double t) {
+      return step == 0 || due(every, everyTime, step, t, t - dt);
+    };
+    if (history.rows() > 1 && history.column("step").back() == double(sim.stepCount()) &&
+        !scheduled(out.historyEverySteps, out.historyEveryTime, sim.stepCount(), sim.time()))
+      history.truncate(history.rows() - 1);
+    writer->copySnapshots(opt.restart, sim.stepCount(), [&](std::uint64_t step, double t) {
+      return scheduled(out.snapshotEverySteps, out.snapshotEveryTime, step, t);
+    });
+  } else {
+    record(history, sim, elastic);
+    writer->snapshot(sim.state());
+  }
+
+  RunSummary sum;
+  sum.dt = sim.dt();
+  sum.criticalDt = sim.timestepEstimate().critical;
+  const std::uint64_t step0 = sim.stepCount();
+  std::uint64_t planned = std::numeric_limits<std::uint64_t>::max();
+  if (cfg.stop.endTime > 0)
+    planned = static_cast<std::uint64_t>(std::max(0.0, std::ceil((cfg.stop.endTime - sim.time()) / sim.dt() - 1e-9)));
+  if (cfg.stop.maxSteps) planned = std::min(planned, cfg.stop.maxSteps > step0 ? cfg.stop.maxSteps - step0 : 0);
+
+  Progress progress("bpm-run", opt.quiet);
+  progress.stage("steps", planned);
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto lastCheckpoint = t0;
+  std::string reason = stopReason(cfg, sim);
+  while (reason.empty()) {
+    const double tPrev = sim.time();
+    sim.step();
+    progress.advance();
+    reason = Progress::cancelled() ? "interrupted" : stopReason(cfg, sim);
+    const std::uint64_t step = sim.stepCount();
+    const double t = sim.time();
+    if (!reason.empty() || due(out.historyEverySteps, out.historyEveryTime, step, t, tPrev)) record(history, sim, elastic);
+    if (!reason.empty() || due(out.snapshotEverySteps, out.snapshotEveryTime, step, t, tPrev)) {
+      sim.syncToHost();
+      writer->snapshot(sim.state());
+    }
+    const auto now = Clock::now();
+    if (reason.empty() &&
+        ((out.checkpointEverySteps && step % out.checkpointEverySteps == 0) ||
+         (out.checkpointEveryWallSeconds > 0 &&
+          std::chrono::duration<double>(now - lastCheckpoint).count() >= out.checkpointEveryWallSeconds))) {
+      sim.syncToHost();
+      writer->checkpoint(sim.state(), sim.runLog(), history);
+      lastCheckpoint = Clock::now();
+    }
+  }
+  progress.done();
+  sum.wallSeconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  sim.syncToHost();
+  writer->checkpoint(sim.state(), sim.runLog(), history);
+  writer->finish(reason != "interrupted", reason);
+  const std::vector<SnapshotInfo> snaps = writer->snapshots();
+  writer.reset();
+
+  const fs::path xdmf = outPath.parent_path() / (outPath.stem().string() + ".xdmf");
+  const fs::path csv = outPath.parent_path() / (outPath.stem().string() + ".history.csv");
+  writeText(xdmf, resultsXdmf(snaps, sim.state().particles.size(), sim.state().bonds.size(), outPath.filename().string()));
+  writeText(csv, historyCsv(history));
+  h5.commit();
+
+  sum.steps = sim.stepCount() - step0;
+  sum.totalSteps = sim.stepCount();
+  sum.simulatedTime = sim.time();
+  sum.particles = sim.state().particles.size();
+  sum.bonds = sim.state().bonds.size();
+  sum.nsPerBondStep = sum.bonds && sum.steps ? sum.wallSeconds * 1e9 / (double(sum.steps) * double(sum.bonds)) : 0;
+  sum.brokenBonds = sim.breakEvents().size();
+  sum.removedParticles = sim.removalEvents().size();
+  const auto& total = history.column("total_energy");
+  const auto& budget = history.column("energy_budget");
+  if (!total.empty()) {
+    sum.energyStart = total.front();
+    sum.energyEnd = total.back();
+    sum.workBound = budget.back() - budget.front();
+  }
+  sum.stopReason = reason;
+  return sum;
+}
+
+}  // namespace pbpm

@@ -1,0 +1,42 @@
+#pragma once
+// The bpm-run driver as a library call (the program parses arguments and calls runScene; the
+// validation tests call it directly or run the program): scene file (+ structure) -> Simulation ->
+// results.h5 + .xdmf + history.csv, with progress, periodic checkpoints, SIGINT checkpoints and
+// restart.
+#include <cstdint>
+#include <string>
+
+#include "solver/simulation.h"
+
+namespace pbpm {
+
+struct RunOptions {
+  std::string scene;       // scene.toml; may be empty with restart (the stored scene is used)
+  std::string structure;   // structure.h5 (overrides [structure].file)
+  std::string out;         // results.h5; <stem>.xdmf and <stem>.history.csv are written next to it
+  std::string restart;     // results.h5 of an earlier run to continue from its checkpoint
+  BackendFactory<double> backend = nullptr;  // nullptr: CPU
+  std::string backendName = "cpu";
+  bool quiet = false;
+};
+
+struct RunSummary {
+  std::uint64_t steps = 0;        // steps done by this call
+  std::uint64_t totalSteps = 0;   // step count at the end
+  double simulatedTime = 0;       // s, at the end
+  double wallSeconds = 0;
+  double nsPerBondStep = 0;       // wall time / (steps x bonds); 0 without bonds
+  std::uint64_t particles = 0, bonds = 0, brokenBonds = 0, removedParticles = 0;
+  double energyStart = 0, energyEnd = 0;  // J, kinetic + elastic, at the first and the last record
+  double workBound = 0;           // J, upper bound of the work put in (walls, prescribed, gravity)
+  double dt = 0, criticalDt = 0;  // s
+  std::string stopReason;         // end_time, max_steps, broken_bond_fraction, kinetic_energy, interrupted
+  std::string summaryText() const;
+};
+
+// Throws InputError (bad scene, structure, restart file, dt above the critical estimate unless the
+// scene allows it), SimulationError (blow-up) or std::runtime_error (I/O). Nothing is left at
+// `out` unless the run completed or was interrupted (then the file holds its checkpoint).
+RunSummary runScene(const RunOptions& options);
+
+}  // namespace pbpm

@@ -1,0 +1,702 @@
+#include "solver/io/scene_toml.h"
+
+#include <toml++/toml.h>
+
+#include <charconv>
+#include <cstring>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include "common/error.h"
+#include "solver/params.h"
+#include "solver/scene_builder.h"
+#include "solver/state.h"
+#include "solver/timestep_estimate.h"
+#include "structure/structure.h"
+
+namespace pbpm {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Shortest text that reads back as exactly v (TOML spells the specials inf / nan).
+std::string num(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[40];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, r.ptr);
+  // TOML needs a '.' or an exponent in a float.
+  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
+  return s;
+}
+
+// For messages: shortest round-trip text, no forced ".0".
+std::string show(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[40];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, v).ptr);
+}
+
+// A numeric range; `expected` reads "a finite number > 0".
+struct Range {
+  double lo = -kInf, hi = kInf;
+  bool loOpen = false, hiOpen = false;
+  bool ok(double v) const {
+    return std::isfinite(v) && (loOpen ? v > lo : v >= lo) && (hiOpen ? v < hi : v <= hi);
+  }
+  std::string expected() const {
+    std::string s = "a finite number";
+    if (lo > -kInf && hi < kInf)
+      return s + " in " + (loOpen ? "(" : "[") + show(lo) + ", " + show(hi) + (hiOpen ? ")" : "]");
+    if (lo > -kInf) s += (loOpen ? " > " : " >= ") + show(lo);
+    if (hi < kInf) s += (hiOpen ? " < " : " <= ") + show(hi);
+    return s;
+  }
+};
+const Range kAny{};
+const Range kPositive{0, kInf, true, false};
+const Range kNonNegative{0, kInf, false, false};
+
+std::string describe(const toml::node& n) {
+  if (auto v = n.value<double>(); v && (n.is_floating_point() || n.is_integer())) return show(*v);
+  if (n.is_string()) return "'" + *n.value<std::string>() + "'";
+  if (n.is_boolean()) return *n.value<bool>() ? "true" : "false";
+  if (n.is_array()) return "an array";
+  if (n.is_table()) return "a table";
+  return "a date/time";
+}
+
+std::string lineOf(const toml::node& n) {
+  const auto& src = n.source();
+  return src.begin.line ? " (line " + std::to_string(src.begin.line) + ")" : "";
+}
+
+// One TOML table being read: tracks which keys were used, so finish() can reject the rest.
+class Reader {
+public:
+  Reader(const toml::table& t, std::string path, const std::string& where) : t_(t), path_(std::move(path)), where_(where) {}
+
+  std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+  [[noreturn]] void fail(const std::string& k, const toml::node& n, const std::string& expected) const {
+    throw InputError(where_ + ": " + key(k) + " is " + describe(n) + "; expected " + expected + lineOf(n));
+  }
+  [[noreturn]] void failText(const std::string& k, const std::string& what) const {
+    throw InputError(where_ + ": " + key(k) + ": " + what + lineOf(t_));
+  }
+  const toml::node* get(const std::string& k) {
+    used_.insert(k);
+    return t_.get(k);
+  }
+  bool has(const std::string& k) const { return t_.contains(k); }
+
+  double number(const std::string& k, double def, const Range& r = kAny) {
+    const toml::node* n = get(k);
+    if (!n) return def;
+    return numberOf(k, *n, r);
+  }
+  std::optional<double> optNumber(const std::string& k, const Range& r = kAny) {
+    const toml::node* n = get(k);
+    if (!n) return std::nullopt;
+    return numberOf(k, *n, r);
+  }
+  double numberOf(const std::string& k, const toml::node& n, const Range& r) const {
+    if (!(n.is_floating_point() || n.is_integer())) fail(k, n, r.expected());
+    const double v = *n.value<double>();
+    if (!r.ok(v)) fail(k, n, r.expected());
+    return v;
+  }
+  std::uint64_t count(const std::string& k, std::uint64_t def, std::int64_t min = 0) {
+    const toml::node* n = get(k);
+    if (!n) return def;
+    const std::string expected = "an integer >= " + std::to_string(min);
+    if (!n->is_integer() || *n->value<std::int64_t>() < min) fail(k, *n, expected);
+    return static_cast<std::uint64_t>(*n->value<std::int64_t>());
+  }
+  bool boolean(const std::string& k, bool def) {
+    const toml::node* n = get(k);
+    if (!n) return def;
+    if (!n->is_boolean()) fail(k, *n, "true or false");
+    return *n->value<bool>();
+  }
+  std::string string(const std::string& k, const std::string& def) {
+    const toml::node* n = get(k);
+    if (!n) return def;
+    if (!n->is_string()) fail(k, *n, "a string");
+    return *n->value<std::string>();
+  }
+  std::optional<Vec3d> optVec3(const std::string& k, bool nonZero = false) {
+    const toml::node* n = get(k);
+    if (!n) return std::nullopt;
+    const char* expected = nonZero ? "an array of 3 finite numbers, not all 0" : "an array of 3 finite numbers";
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3) fail(k, *n, expected);
+    double c[3];
+    for (int i = 0; i < 3; ++i) {
+      const toml::node& e = *a->get(i);
+      if (!(e.is_floating_point() || e.is_integer()) || !std::isfinite(*e.value<double>()))
+        throw InputError(where_ + ": " + key(k) + "[" + std::to_string(i) + "] is " + describe(e) + "; expected " +
+                         expected + lineOf(e));
+      c[i] = *e.value<double>();
+    }
+    const Vec3d v{c[0], c[1], c[2]};
+    if (nonZero && !(norm(v) > 0)) fail(k, *n, expected);
+    return v;
+  }
+  Vec3d vec3(const std::string& k, const Vec3d& def, bool nonZero = false) { return optVec3(k, nonZero).value_or(def); }
+
+  const toml::table* table(const std::string& k) {
+    const toml::node* n = get(k);
+    if (!n) return nullptr;
+    if (!n->is_table()) fail(k, *n, "a table ([" + key(k) + "])");
+    return n->as_table();
+  }
+  // [[k]] entries (an empty list when absent).
+  std::vector<const toml::table*> tables(const std::string& k) {
+    std::vector<const toml::table*> out;
+    const toml::node* n = get(k);
+    if (!n) return out;
+    const toml::array* a = n->as_array();
+    if (!a) fail(k, *n, "an array of tables ([[" + key(k) + "]])");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::table* t = a->get(i)->as_table();
+      if (!t)
+        throw InputError(where_ + ": " + key(k) + "[" + std::to_string(i) + "] is " + describe(*a->get(i)) +
+                         "; expected a table ([[" + key(k) + "]])" + lineOf(*a->get(i)));
+      out.push_back(t);
+    }
+    return out;
+  }
+
+  // Rejects every key that was not read (typos). Lists what is allowed.
+  void finish(const std::vector<std::string>& allowed) const {
+    for (const auto& [k, v] : t_) {
+      const std::string name(k.str());
+      if (used_.count(name)) continue;
+      std::string list;
+      for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw InputError(where_ + ": unknown key '" + key(name) + "'" + lineOf(v) + "; expected one of: " + list);
+    }
+  }
+
+  const std::string& where() const { return where_; }
+  const std::string& path() const { return path_; }
+  const toml::table& raw() const { return t_; }
+
+private:
+  const toml::table& t_;
+  std::string path_;
+  const std::string& where_;
+  std::set<std::string> used_;
+};
+
+std::string indexed(const std::string& k, std::size_t i) { return k + "[" + std::to_string(i) + "]"; }
+
+// A material reference: its name or its 0-based index in the list.
+template <class M>
+std::uint16_t materialRef(Reader& r, const std::string& k, const std::vector<M>& list, const char* listKey) {
+  const toml::node* n = r.get(k);
+  if (!n) return 0;
+  std::string names;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    if (n->is_string() && *n->value<std::string>() == list[i].name) return static_cast<std::uint16_t>(i);
+    names += (names.empty() ? "'" : ", '") + list[i].name + "'";
+  }
+  if (n->is_integer()) {
+    const std::int64_t i = *n->value<std::int64_t>();
+    if (i >= 0 && i < static_cast<std::int64_t>(list.size())) return static_cast<std::uint16_t>(i);
+  }
+  r.fail(k, *n, std::string("the name or index of a [[") + listKey + "] (" + (names.empty() ? "none defined" : names) + ")");
+}
+
+void readContactLaw(Reader& r, ContactLaw& law) {
+  law.restitution = r.number("restitution", law.restitution, Range{0, 1, true, false});
+  law.friction = r.number("friction", law.friction, kNonNegative);
+  law.rollingFriction = r.number("rolling_friction", law.rollingFriction, kNonNegative);
+  law.clampAttraction = r.boolean("clamp_attraction", law.clampAttraction);
+  law.tangentialDamping = r.boolean("tangential_damping", law.tangentialDamping);
+  r.finish({"restitution", "friction", "rolling_friction", "clamp_attraction", "tangential_damping"});
+}
+
+void readSwitches(Reader& top, RunConfig& c) {
+  if (const toml::table* t = top.table("physics")) {
+    Reader r(*t, "physics", top.where());
+    if (const toml::node* n = r.get("mechanics"); n && !(n->is_boolean() && *n->value<bool>()))
+      r.fail("mechanics", *n, "true (mechanics is the physics this build runs)");
+    for (const char* k : {"thermal", "chemistry", "drying", "shrinkage"})
+      if (const toml::node* n = r.get(k); n && !(n->is_boolean() && !*n->value<bool>()))
+        r.fail(k, *n, "false (not available in this build of bpm-run: only mechanics is)");
+    c.scene.contacts.enabled = r.boolean("particle_contacts", c.scene.contacts.enabled);
+    c.scene.gravity = r.vec3("gravity", c.scene.gravity);
+    r.finish({"mechanics", "particle_contacts", "gravity", "thermal", "chemistry", "drying", "shrinkage"});
+  }
+}
+
+void readTime(Reader& top, RunConfig& c) {
+  const toml::table* t = top.table("time");
+  if (!t) throw InputError(top.where() + ": [time] is missing; expected a table with dt (or dt_fraction_of_critical) and end_time or stop.max_steps");
+  Reader r(*t, "time", top.where());
+  TimestepSettings& ts = c.scene.timestep;
+  const auto dt = r.optNumber("dt", kPositive);
+  c.dtFractionOfCritical = r.optNumber("dt_fraction_of_critical", Range{0, 1, true, false});
+  if (dt && c.dtFractionOfCritical) r.failText("dt", "give either dt or dt_fraction_of_critical, not both");
+  if (!dt && !c.dtFractionOfCritical) r.failText("dt", "missing; expected dt (s) or dt_fraction_of_critical");
+  if (dt) ts.dt = *dt;
+  ts.allowAboveCritical = r.boolean("allow_above_critical", ts.allowAboveCritical);
+  c.stop.endTime = r.number("end_time", 0.0, kNonNegative);
+  c.scene.endTime = c.stop.endTime;
+  ts.contactOverlapRatio = r.number("contact_overlap_ratio", ts.contactOverlapRatio, Range{0, 1, true, false});
+  ts.contactImpactVelocity = r.number("contact_impact_velocity", ts.contactImpactVelocity, kNonNegative);
+  ts.contactCoordination = static_cast<int>(r.count("contact_coordination", ts.contactCoordination, 1));
+  r.finish({"dt", "dt_fraction_of_critical", "allow_above_critical", "end_time", "contact_overlap_ratio",
+            "contact_impact_velocity", "contact_coordination"});
+}
+
+void readMaterials(Reader& top, RunConfig& c) {
+  auto pm = top.tables("particle_material");
+  if (!pm.empty()) c.scene.particleMaterials.clear();
+  for (std::size_t i = 0; i < pm.size(); ++i) {
+    Reader r(*pm[i], indexed("particle_material", i), top.where());
+    ParticleMaterial m;
+    m.name = r.string("name", "particle" + std::to_string(i));
+    m.density = r.number("density", m.density, kPositive);
+    m.youngsModulus = r.number("youngs_modulus", m.youngsModulus, kPositive);
+    m.poissonRatio = r.number("poisson_ratio", m.poissonRatio, Range{-1, 0.5, true, false});
+    r.finish({"name", "density", "youngs_modulus", "poisson_ratio"});
+    c.scene.particleMaterials.push_back(m);
+  }
+  auto bm = top.tables("bond_material");
+  if (!bm.empty()) c.scene.bondMaterials.clear();
+  for (std::size_t i = 0; i < bm.size(); ++i) {
+    Reader r(*bm[i], indexed("bond_material", i), top.where());
+    BondMaterial m;
+    m.name = r.string("name", "bond" + std::to_string(i));
+    m.youngsModulus = r.number("youngs_modulus", m.youngsModulus, kPositive);
+    m.poissonRatio = r.number("poisson_ratio", m.poissonRatio, Range{-1, 0.5, true, false});
+    m.normalStrength = r.number("normal_strength", m.normalStrength, kPositive);
+    m.shearStrength = r.number("shear_strength", m.shearStrength, kPositive);
+    r.finish({"name", "youngs_modulus", "poisson_ratio", "normal_strength", "shear_strength"});
+    c.scene.bondMaterials.push_back(m);
+  }
+  if (c.scene.particleMaterials.size() > 1000 || c.scene.bondMaterials.size() > 1000)
+    throw InputError(top.where() + ": too many materials; expected at most 1000 of each kind");
+}
+
+void readContacts(Reader& top, RunConfig& c) {
+  if (const toml::table* t = top.table("contact")) {
+    Reader r(*t, "contact", top.where());
+    c.scene.contacts.skin = r.number("skin", c.scene.contacts.skin, kNonNegative);
+    if (const toml::table* p = r.table("particle")) {
+      Reader q(*p, "contact.particle", top.where());
+      readContactLaw(q, c.scene.particleContact);
+    }
+    if (const toml::table* w = r.table("wall")) {
+      Reader q(*w, "contact.wall", top.where());
+      readContactLaw(q, c.scene.wallContact);
+    }
+    r.finish({"skin", "particle", "wall"});
+  }
+  if (const toml::table* t = top.table("damping")) {
+    Reader r(*t, "damping", top.where());
+    const std::string kind = r.string("kind", "none");
+    if (kind == "none") c.scene.damping.kind = DampingKind::None;
+    else if (kind == "viscous") c.scene.damping.kind = DampingKind::Viscous;
+    else if (kind == "local") c.scene.damping.kind = DampingKind::Local;
+    else r.fail("kind", *r.get("kind"), "'none', 'viscous' (c in 1/s) or 'local' (alpha in [0, 1))");
+    const Range range = c.scene.damping.kind == DampingKind::Local ? Range{0, 1, false, true} : kNonNegative;
+    c.scene.damping.coefficient = r.number("coefficient", 0.0, range);
+    r.finish({"kind", "coefficient"});
+  }
+  if (const toml::table* t = top.table("blowup")) {
+    Reader r(*t, "blowup", top.where());
+    BlowupSettings& b = c.scene.blowup;
+    b.maxStepOverRadius = r.number("max_step_over_radius", b.maxStepOverRadius, kPositive);
+    b.energyRatio = r.number("energy_ratio", b.energyRatio, Range{1, kInf, true, false});
+    b.energyCheckEvery = static_cast<int>(r.count("energy_check_every", b.energyCheckEvery, 1));
+    r.finish({"max_step_over_radius", "energy_ratio", "energy_check_every"});
+  }
+  if (const toml::table* t = top.table("domain")) {
+    Reader r(*t, "domain", top.where());
+    const auto lo = r.optVec3("lo"), hi = r.optVec3("hi");
+    if (!lo || !hi) r.failText(lo ? "hi" : "lo", "missing; a domain needs lo and hi (m)");
+    if (!(lo->x < hi->x && lo->y < hi->y && lo->z < hi->z)) r.failText("hi", "expected hi > lo in every axis");
+    c.scene.domain.lo = *lo;
+    c.scene.domain.hi = *hi;
+    r.finish({"lo", "hi"});
+  }
+}
+
+void readWalls(Reader& top, RunConfig& c) {
+  auto ws = top.tables("wall");
+  if (ws.size() > static_cast<std::size_t>(kMaxWalls))
+    throw InputError(top.where() + ": [[wall]] has " + std::to_string(ws.size()) + " entries; expected at most " +
+                     std::to_string(kMaxWalls));
+  for (std::size_t i = 0; i < ws.size(); ++i) {
+    Reader r(*ws[i], indexed("wall", i), top.where());
+    WallSpec w;
+    w.name = r.string("name", "wall" + std::to_string(i));
+    const auto point = r.optVec3("point"), normal = r.optVec3("normal", true);
+    if (!point) r.failText("point", "missing; expected a point of the plane [x, y, z] (m)");
+    if (!normal) r.failText("normal", "missing; expected the plane's normal into the domain [x, y, z]");
+    w.point = *point;
+    w.normal = *normal;
+    w.velocity = r.vec3("velocity", {});
+    w.material = materialRef(r, "material", c.scene.particleMaterials, "particle_material");
+    r.finish({"name", "point", "normal", "velocity", "material"});
+    c.scene.walls.push_back(w);
+  }
+}
+
+void readParticles(Reader& top, RunConfig& c) {
+  Scene& s = c.scene;
+  auto ps = top.tables("particle");
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    Reader r(*ps[i], indexed("particle", i), top.where());
+    ParticleSpec p;
+    const auto x = r.optVec3("position");
+    if (!x) r.failText("position", "missing; expected [x, y, z] (m)");
+    p.position = *x;
+    const auto radius = r.optNumber("radius", kPositive);
+    if (!radius) r.failText("radius", "missing; expected a radius > 0 (m)");
+    p.radius = *radius;
+    p.velocity = r.vec3("velocity", {});
+    p.angularVelocity = r.vec3("angular_velocity", {});
+    p.material = materialRef(r, "material", s.particleMaterials, "particle_material");
+    p.mass = r.number("mass", 0.0, kNonNegative);
+    p.prescribed = r.boolean("prescribed", false);
+    r.finish({"position", "radius", "velocity", "angular_velocity", "material", "mass", "prescribed"});
+    s.particles.push_back(p);
+  }
+  auto blocks = top.tables("block");
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    Reader r(*blocks[i], indexed("block", i), top.where());
+    BlockSpec b;
+    if (const toml::node* n = r.get("size")) {
+      const toml::array* a = n->as_array();
+      bool ok = a && a->size() == 3;
+      int v[3] = {0, 0, 0};
+      for (int k = 0; ok && k < 3; ++k) {
+        const auto e = a->get(k)->value<std::int64_t>();
+        ok = a->get(k)->is_integer() && *e >= 1 && *e <= 1000;
+        if (ok) v[k] = static_cast<int>(*e);
+      }
+      if (!ok) r.fail("size", *n, "[nx, ny, nz], integers in [1, 1000]");
+      b.nx = v[0], b.ny = v[1], b.nz = v[2];
+    } else {
+      r.failText("size", "missing; expected [nx, ny, nz] particles per edge");
+    }
+    b.radius = r.number("radius", b.radius, kPositive);
+    b.spacing = r.number("spacing", b.spacing, kPositive);
+    b.jitter = r.number("jitter", b.jitter, kNonNegative);
+    b.bondReach = r.number("bond_reach", b.bondReach, kNonNegative);
+    b.bondRadius = r.number("bond_radius", b.bondRadius, kPositive);
+    b.origin = r.vec3("origin", b.origin);
+    b.velocity = r.vec3("velocity", b.velocity);
+    b.randomVelocity = r.number("random_velocity", b.randomVelocity, kNonNegative);
+    b.seed = r.count("seed", b.seed);
+    b.material = materialRef(r, "material", s.particleMaterials, "particle_material");
+    b.bondMaterial = materialRef(r, "bond_material", s.bondMaterials, "bond_material");
+    r.finish({"size", "radius", "spacing", "jitter", "bond_reach", "bond_radius", "origin", "velocity",
+              "random_velocity", "seed", "material", "bond_material"});
+    addBondedBlock(s, b);
+  }
+  auto bs = top.tables("bond");
+  for (std::size_t i = 0; i < bs.size(); ++i) {
+    Reader r(*bs[i], indexed("bond", i), top.where());
+    BondSpec b;
+    const toml::node* n = r.get("particles");
+    const std::string expected =
+        "[i, j], two different particle indices (0-based) < " + std::to_string(s.particles.size());
+    if (!n) r.failText("particles", "missing; expected " + expected);
+    const toml::array* a = n->as_array();
+    bool ok = a && a->size() == 2 && a->get(0)->is_integer() && a->get(1)->is_integer();
+    std::int64_t ij[2] = {-1, -1};
+    if (ok) ij[0] = *a->get(0)->value<std::int64_t>(), ij[1] = *a->get(1)->value<std::int64_t>();
+    const auto n64 = static_cast<std::int64_t>(s.particles.size());
+    ok = ok && ij[0] >= 0 && ij[1] >= 0 && ij[0] < n64 && ij[1] < n64 && ij[0] != ij[1];
+    if (!ok) r.fail("particles", *n, expected);
+    b.i = static_cast<std::uint32_t>(ij[0]);
+    b.j = static_cast<std::uint32_t>(ij[1]);
+    const auto radius = r.optNumber("radius", kPositive);
+    if (!radius) r.failText("radius", "missing; expected the bond radius R_b > 0 (m)");
+    b.radius = *radius;
+    b.restLength = r.number("rest_length", 0.0, kNonNegative);
+    b.material = materialRef(r, "material", s.bondMaterials, "bond_material");
+    r.finish({"particles", "radius", "rest_length", "material"});
+    s.bonds.push_back(b);
+  }
+  if (const toml::table* t = top.table("structure")) {
+    Reader r(*t, "structure", top.where());
+    c.structure.used = true;
+    c.structure.file = r.string("file", "");
+    c.structure.sha256 = r.string("sha256", "");
+    c.structure.material = materialRef(r, "material", s.particleMaterials, "particle_material");
+    c.structure.bondMaterial = materialRef(r, "bond_material", s.bondMaterials, "bond_material");
+    r.finish({"file", "sha256", "material", "bond_material"});
+    if (!s.particles.empty())
+      r.failText("file", "a scene takes its particles from [[particle]]/[[block]] or from a structure, not both");
+  }
+  auto ivs = top.tables("initial_velocity");
+  for (std::size_t i = 0; i < ivs.size(); ++i) {
+    Reader r(*ivs[i], indexed("initial_velocity", i), top.where());
+    InitialVelocity v;
+    v.lo = r.optVec3("lo");
+    v.hi = r.optVec3("hi");
+    if (v.lo.has_value() != v.hi.has_value()) r.failText(v.lo ? "hi" : "lo", "missing; a box needs lo and hi (m)");
+    v.velocity = r.vec3("velocity", {});
+    v.angularVelocity = r.vec3("angular_velocity", {});
+    v.prescribed = r.boolean("prescribed", false);
+    r.finish({"lo", "hi", "velocity", "angular_velocity", "prescribed"});
+    c.initialVelocities.push_back(v);
+  }
+}
+
+void readOutput(Reader& top, RunConfig& c) {
+  if (const toml::table* t = top.table("output")) {
+    Reader r(*t, "output", top.where());
+    OutputSettings& o = c.output;
+    o.historyEverySteps = r.count("history_every_steps", 0, 0);
+    o.historyEveryTime = r.number("history_every_time", 0.0, kNonNegative);
+    o.snapshotEverySteps = r.count("snapshot_every_steps", 0, 0);
+    o.snapshotEveryTime = r.number("snapshot_every_time", 0.0, kNonNegative);
+    o.checkpointEverySteps = r.count("checkpoint_every_steps", 0, 0);
+    o.checkpointEveryWallSeconds = r.number("checkpoint_every_wall_seconds", o.checkpointEveryWallSeconds, kNonNegative);
+    o.elasticEnergy = r.boolean("elastic_energy", o.elasticEnergy);
+    r.finish({"history_every_steps", "history_every_time", "snapshot_every_steps", "snapshot_every_time",
+              "checkpoint_every_steps", "checkpoint_every_wall_seconds", "elastic_energy"});
+  }
+  if (const toml::table* t = top.table("stop")) {
+    Reader r(*t, "stop", top.where());
+    StopCriteria& s = c.stop;
+    s.maxSteps = r.count("max_steps", 0, 0);
+    s.brokenBondFraction = r.number("broken_bond_fraction", 0.0, Range{0, 1, false, false});
+    s.kineticEnergyBelow = r.number("kinetic_energy_below", 0.0, kNonNegative);
+    s.kineticEnergyAfter = r.number("kinetic_energy_after", 0.0, kNonNegative);
+    r.finish({"max_steps", "broken_bond_fraction", "kinetic_energy_below", "kinetic_energy_after"});
+  }
+  if (!(c.stop.endTime > 0) && c.stop.maxSteps == 0)
+    throw InputError(top.where() + ": the run has no end; expected time.end_time > 0 or stop.max_steps > 0");
+}
+
+void applyInitialVelocities(RunConfig& c, std::size_t first) {
+  for (const InitialVelocity& v : c.initialVelocities)
+    for (std::size_t k = first; k < c.scene.particles.size(); ++k) {
+      ParticleSpec& p = c.scene.particles[k];
+      const Vec3d& x = p.position;
+      if (v.lo && !(x.x >= v.lo->x && x.y >= v.lo->y && x.z >= v.lo->z && x.x <= v.hi->x && x.y <= v.hi->y &&
+                    x.z <= v.hi->z))
+        continue;
+      p.velocity = v.velocity;
+      p.angularVelocity = v.angularVelocity;
+      p.prescribed = p.prescribed || v.prescribed;
+    }
+}
+
+RunConfig parseTable(const toml::table& root, const std::string& where) {
+  RunConfig c;
+  c.sceneFile = where;
+  // A scene starts from an empty particle list and the paper's materials (Scene's defaults).
+  Reader top(root, "", where);
+  if (const toml::node* n = top.get("format_version"); n && !(n->is_integer() && *n->value<std::int64_t>() == kSceneFormatVersion))
+    top.fail("format_version", *n, std::to_string(kSceneFormatVersion));
+  c.title = top.string("title", "");
+  readSwitches(top, c);
+  readTime(top, c);
+  readMaterials(top, c);
+  readContacts(top, c);
+  readWalls(top, c);
+  readParticles(top, c);
+  readOutput(top, c);
+  top.finish({"format_version", "title", "physics", "time", "particle_material", "bond_material", "contact",
+              "damping", "blowup", "domain", "wall", "particle", "block", "bond", "structure", "initial_velocity",
+              "output", "stop"});
+  if (!c.structure.used) applyInitialVelocities(c, 0);
+  return c;
+}
+
+}  // namespace
+
+RunConfig parseSceneText(const std::string& text, const std::string& where) {
+  toml::table root;
+  try {
+    root = toml::parse(text, where);
+  } catch (const toml::parse_error& e) {
+    const auto& src = e.source();
+    throw InputError(where + ": not a valid TOML file: " + std::string(e.description()) + " (line " +
+                     std::to_string(src.begin.line) + ", column " + std::to_string(src.begin.column) + ")");
+  }
+  return parseTable(root, where);
+}
+
+RunConfig parseSceneFile(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw InputError("scene file '" + path + "' does not exist or is not a file (--scene)");
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (!in && !in.eof()) throw InputError("scene file '" + path + "' cannot be read");
+  return parseSceneText(ss.str(), path);
+}
+
+void applyStructure(RunConfig& c, const Structure& s, const std::string& sha256) {
+  const std::string where = c.sceneFile + ": structure '" + c.structure.file + "'";
+  if (!c.structure.sha256.empty() && c.structure.sha256 != sha256)
+    throw InputError(where + " has SHA-256 " + sha256 + "; expected structure.sha256 = " + c.structure.sha256 +
+                     " (the scene names another file's contents)");
+  c.structure.sha256 = sha256;
+  const std::size_t first = c.scene.particles.size();
+  for (std::size_t k = 0; k < s.particleCount(); ++k) {
+    ParticleSpec p;
+    p.position = {s.position[3 * k], s.position[3 * k + 1], s.position[3 * k + 2]};
+    p.radius = s.radius[k];
+    p.material = c.structure.material;
+    c.scene.particles.push_back(p);
+  }
+  for (std::size_t k = 0; k < s.bondCount(); ++k) {
+    BondSpec b;
+    b.i = static_cast<std::uint32_t>(first + s.pair[2 * k]);
+    b.j = static_cast<std::uint32_t>(first + s.pair[2 * k + 1]);
+    b.radius = s.bondRadius[k];
+    b.restLength = s.bondLength0[k];
+    b.material = c.structure.bondMaterial;
+    c.scene.bonds.push_back(b);
+  }
+  applyInitialVelocities(c, first);
+}
+
+void resolveScene(RunConfig& c) {
+  if (c.scene.particles.empty())
+    throw InputError(c.sceneFile + ": the scene has no particles; expected [[particle]], [[block]] or a structure "
+                     "([structure] or --structure)");
+  if (c.dtFractionOfCritical) {
+    const State<double> st = makeState<double>(c.scene);
+    const TimestepEstimate e = estimateTimestep(st, makeModelTables<double>(c.scene), c.scene);
+    if (!std::isfinite(e.critical))
+      throw InputError(c.sceneFile + ": time.dt_fraction_of_critical is set but the scene has no bond or contact "
+                       "to estimate a critical step from; expected time.dt");
+    c.scene.timestep.dt = *c.dtFractionOfCritical * e.critical;
+    c.dtFractionOfCritical.reset();
+  }
+  try {
+    validateScene(c.scene);
+  } catch (const InputError& e) {
+    std::string m = e.what();
+    if (m.rfind("scene: ", 0) == 0) m = m.substr(7);
+    // validateScene names Scene's C++ fields; say them as the file's keys.
+    for (const auto& [from, to] :
+         {std::pair{"particleMaterials[", "particle_material["}, {"bondMaterials[", "bond_material["},
+          {"walls[", "wall["}, {"particles[", "particle["}, {"bonds[", "bond["}, {"youngsModulus", "youngs_modulus"},
+          {"poissonRatio", "poisson_ratio"}, {"normalStrength", "normal_strength"}, {"shearStrength", "shear_strength"},
+          {"angularVelocity", "angular_velocity"}, {"restLength", "rest_length"}, {"timestep.", "time."},
+          {"endTime", "time.end_time"}, {"contacts.skin", "contact.skin"}})
+      for (std::size_t at = m.find(from); at != std::string::npos; at = m.find(from, at + std::strlen(to)))
+        m.replace(at, std::strlen(from), to);
+    throw InputError(c.sceneFile + ": " + m + " (validated scene; keys in docs/scene.md)");
+  }
+}
+
+// ------------------------------------------------------------------------------------------------
+// Resolved scene as TOML.
+
+namespace {
+
+std::string quote(const std::string& s) {
+  std::string o = "\"";
+  for (char ch : s) {
+    const unsigned char u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') o += '\\', o += ch;
+    else if (u < 0x20 || u == 0x7f) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", u);
+      o += b;
+    } else o += ch;
+  }
+  return o + "\"";
+}
+std::string vec(const Vec3d& v) { return "[" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + "]"; }
+const char* boolText(bool b) { return b ? "true" : "false"; }
+
+void law(std::ostream& o, const char* name, const ContactLaw& l) {
+  o << "\n[contact." << name << "]\nrestitution = " << num(l.restitution) << "\nfriction = " << num(l.friction)
+    << "\nrolling_friction = " << num(l.rollingFriction) << "\nclamp_attraction = " << boolText(l.clampAttraction)
+    << "\ntangential_damping = " << boolText(l.tangentialDamping) << "\n";
+}
+
+}  // namespace
+
+std::string resolvedSceneToml(const RunConfig& c) {
+  const Scene& s = c.scene;
+  std::ostringstream o;
+  o << "# Resolved scene (bpm-run): every setting with its value, SI units.\nformat_version = " << kSceneFormatVersion
+    << "\n";
+  if (!c.title.empty()) o << "title = " << quote(c.title) << "\n";
+  o << "\n[physics]\nmechanics = true\nparticle_contacts = " << boolText(s.contacts.enabled)
+    << "\ngravity = " << vec(s.gravity) << "\n";
+  o << "\n[time]\n";
+  if (c.dtFractionOfCritical) o << "dt_fraction_of_critical = " << num(*c.dtFractionOfCritical) << "\n";
+  else o << "dt = " << num(s.timestep.dt) << "\n";
+  o << "allow_above_critical = " << boolText(s.timestep.allowAboveCritical) << "\nend_time = " << num(c.stop.endTime)
+    << "\ncontact_overlap_ratio = " << num(s.timestep.contactOverlapRatio)
+    << "\ncontact_impact_velocity = " << num(s.timestep.contactImpactVelocity)
+    << "\ncontact_coordination = " << s.timestep.contactCoordination << "\n";
+  o << "\n[stop]\nmax_steps = " << c.stop.maxSteps << "\nbroken_bond_fraction = " << num(c.stop.brokenBondFraction)
+    << "\nkinetic_energy_below = " << num(c.stop.kineticEnergyBelow)
+    << "\nkinetic_energy_after = " << num(c.stop.kineticEnergyAfter) << "\n";
+  const OutputSettings& out = c.output;
+  o << "\n[output]\nhistory_every_steps = " << out.historyEverySteps
+    << "\nhistory_every_time = " << num(out.historyEveryTime) << "\nsnapshot_every_steps = " << out.snapshotEverySteps
+    << "\nsnapshot_every_time = " << num(out.snapshotEveryTime)
+    << "\ncheckpoint_every_steps = " << out.checkpointEverySteps
+    << "\ncheckpoint_every_wall_seconds = " << num(out.checkpointEveryWallSeconds)
+    << "\nelastic_energy = " << boolText(out.elasticEnergy) << "\n";
+  for (const ParticleMaterial& m : s.particleMaterials)
+    o << "\n[[particle_material]]\nname = " << quote(m.name) << "\ndensity = " << num(m.density)
+      << "\nyoungs_modulus = " << num(m.youngsModulus) << "\npoisson_ratio = " << num(m.poissonRatio) << "\n";
+  for (const BondMaterial& m : s.bondMaterials)
+    o << "\n[[bond_material]]\nname = " << quote(m.name) << "\nyoungs_modulus = " << num(m.youngsModulus)
+      << "\npoisson_ratio = " << num(m.poissonRatio) << "\nnormal_strength = " << num(m.normalStrength)
+      << "\nshear_strength = " << num(m.shearStrength) << "\n";
+  o << "\n[contact]\nskin = " << num(s.contacts.skin) << "\n";
+  law(o, "particle", s.particleContact);
+  law(o, "wall", s.wallContact);
+  const char* kinds[] = {"none", "viscous", "local"};
+  o << "\n[damping]\nkind = \"" << kinds[static_cast<int>(s.damping.kind)] << "\"\ncoefficient = "
+    << num(s.damping.coefficient) << "\n";
+  o << "\n[blowup]\nmax_step_over_radius = " << num(s.blowup.maxStepOverRadius)
+    << "\nenergy_ratio = " << num(s.blowup.energyRatio) << "\nenergy_check_every = " << s.blowup.energyCheckEvery
+    << "\n";
+  if (s.domain.bounded()) o << "\n[domain]\nlo = " << vec(s.domain.lo) << "\nhi = " << vec(s.domain.hi) << "\n";
+  for (const WallSpec& w : s.walls)
+    o << "\n[[wall]]\nname = " << quote(w.name) << "\npoint = " << vec(w.point) << "\nnormal = " << vec(w.normal)
+      << "\nvelocity = " << vec(w.velocity) << "\nmaterial = " << w.material << "\n";
+  if (c.structure.used) {
+    o << "\n[structure]\nfile = " << quote(c.structure.file) << "\nsha256 = " << quote(c.structure.sha256)
+      << "\nmaterial = " << c.structure.material << "\nbond_material = " << c.structure.bondMaterial << "\n";
+    for (const InitialVelocity& v : c.initialVelocities) {
+      o << "\n[[initial_velocity]]\n";
+      if (v.lo) o << "lo = " << vec(*v.lo) << "\nhi = " << vec(*v.hi) << "\n";
+      o << "velocity = " << vec(v.velocity) << "\nangular_velocity = " << vec(v.angularVelocity)
+        << "\nprescribed = " << boolText(v.prescribed) << "\n";
+    }
+  } else {
+    for (const ParticleSpec& p : s.particles) {
+      o << "\n[[particle]]\nposition = " << vec(p.position) << "\nradius = " << num(p.radius)
+        << "\nvelocity = " << vec(p.velocity) << "\nangular_velocity = " << vec(p.angularVelocity)
+        << "\nmaterial = " << p.material << "\n";
+      if (p.mass > 0) o << "mass = " << num(p.mass) << "\n";
+      if (p.prescribed) o << "prescribed = true\n";
+    }
+    for (const BondSpec& b : s.bonds)
+      o << "\n[[bond]]\nparticles = [" << b.i << ", " << b.j << "]\nradius = " << num(b.radius)
+        << "\nrest_length = " << num(b.restLength) << "\nmaterial = " << b.material << "\n";
+  }
+  return o.str();
+}
+
+}  // namespace pbpm

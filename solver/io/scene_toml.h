@@ -1,0 +1,86 @@
+#pragma once
+// The scene file of bpm-run (TOML, docs/scene.md): parsed field by field into pbpm::Scene plus the
+// run settings that are not physics (outputs, stop criteria, where the particles come from).
+// Every key is known (an unknown one is an error: typos are caught), every value is checked where
+// it is read, and errors are InputError "<file>: <key path> is <value>; expected <what> (line L)".
+// Host-only (toml++); the solver core does not see this file.
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "solver/scene.h"
+
+namespace pbpm {
+
+struct Structure;
+
+inline constexpr int kSceneFormatVersion = 1;
+
+// Output schedule. A record/snapshot is written when its step interval divides the step count, or
+// when the time crosses a multiple of its time interval; both 0: only at the start and the end.
+struct OutputSettings {
+  std::uint64_t historyEverySteps = 0;
+  double historyEveryTime = 0;          // s
+  std::uint64_t snapshotEverySteps = 0;
+  double snapshotEveryTime = 0;         // s
+  std::uint64_t checkpointEverySteps = 0;
+  double checkpointEveryWallSeconds = 600;  // s of wall time; 0: off (the final one is always written)
+  bool elasticEnergy = true;            // bond_energy / contact_energy columns (one extra pass)
+};
+
+// The run stops at the first criterion met (checked after every step).
+struct StopCriteria {
+  double endTime = 0;                   // s (Scene::endTime mirrors it); 0: no time limit
+  std::uint64_t maxSteps = 0;           // total step count (not steps of this run); 0: none
+  double brokenBondFraction = 0;        // stop when broken / total bonds >= this; 0: off
+  double kineticEnergyBelow = 0;        // J: stop when the kinetic energy is below this...
+  double kineticEnergyAfter = 0;        // s: ...at a time >= this; threshold 0: off
+};
+
+// Initial velocities of the particles whose centre is in [lo, hi] (every particle when no box).
+struct InitialVelocity {
+  std::optional<Vec3d> lo, hi;          // m
+  Vec3d velocity{};                     // m/s
+  Vec3d angularVelocity{};              // rad/s
+  bool prescribed = false;              // make them kinematic (grips)
+};
+
+// Particles and bonds taken from a structure.h5 (ct2bpm build).
+struct StructureSource {
+  bool used = false;
+  std::string file;                     // from the scene, or --structure (which wins)
+  std::string sha256;                   // when set, the file must have this SHA-256
+  std::uint16_t material = 0, bondMaterial = 0;
+};
+
+struct RunConfig {
+  std::string sceneFile;                // where it was read from (for messages)
+  std::string title;
+  Scene scene;
+  OutputSettings output;
+  StopCriteria stop;
+  StructureSource structure;
+  std::vector<InitialVelocity> initialVelocities;  // applied to structure particles when loaded
+  std::optional<double> dtFractionOfCritical;      // dt = this x the critical estimate
+};
+
+// Parses a scene file / text. `where` names the source in messages. Inline particles ([[particle]],
+// [[block]]) are resolved and validated; structure particles are added by applyStructure().
+RunConfig parseSceneFile(const std::string& path);
+RunConfig parseSceneText(const std::string& text, const std::string& where);
+
+// Adds the structure's particles (scene materials, initial velocities) and bonds (rest length =
+// length0). Checks the SHA-256 if the scene gives one; sets structure.sha256 otherwise.
+void applyStructure(RunConfig& cfg, const Structure& s, const std::string& sha256);
+
+// Final checks and derived values: dt from dtFractionOfCritical, validateScene() (its messages
+// re-worded to name the scene file). Does not check dt against the critical step (Simulation does).
+void resolveScene(RunConfig& cfg);
+
+// The resolved scene as TOML that parseSceneText() reads back to the same RunConfig (numbers in
+// shortest round-trip form). Inline particles are written out; structure particles are not (the
+// [structure] table with its file and SHA-256 is).
+std::string resolvedSceneToml(const RunConfig& cfg);
+
+}  // namespace pbpm

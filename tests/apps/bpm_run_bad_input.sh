@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# bpm-run bad input: exit code 2, a message naming the file and the field (and what was expected),
+# and no output file (nor a temporary) left behind.
+set -uo pipefail
+bin=$1; src=$2; dir=$3
+rm -rf "$dir"; mkdir -p "$dir"
+fail=0
+good=$src/data/scenes/validation/hertz-impact.toml
+expect2() {  # expect2 "text the message must contain" ... -- args...
+  local wants=()
+  while [ "$1" != "--" ]; do wants+=("$1"); shift; done; shift
+  "$bin" -q "$@" > "$dir/out.txt" 2> "$dir/err.txt"; local rc=$?
+  if [ $rc -ne 2 ]; then echo "FAIL (rc=$rc, expected 2): $*"; cat "$dir/err.txt"; fail=1; return; fi
+  for w in "${wants[@]}"; do
+    if ! grep -qF -- "$w" "$dir/err.txt"; then echo "FAIL (message lacks '$w'): $*"; cat "$dir/err.txt"; fail=1; fi
+  done
+}
+# A copy of a good scene with one line replaced: variant NAME 'sed expression'.
+variant() { sed -e "$2" "$good" > "$dir/$1.toml"; }
+
+expect2 "missing.toml" "--scene" -- --scene "$dir/missing.toml" --out "$dir/r.h5"
+variant typo 's/^restitution = 1.0/restitusion = 1.0/'
+expect2 "typo.toml" "contact.particle.restitusion" "unknown key" "restitution" -- --scene "$dir/typo.toml" --out "$dir/r.h5"
+variant nan_e 's/^youngs_modulus = 160e6/youngs_modulus = nan/'
+expect2 "nan_e.toml" "particle_material[0].youngs_modulus" "nan" "finite number > 0" -- --scene "$dir/nan_e.toml" --out "$dir/r.h5"
+variant neg_r '0,/^radius = 130e-6/s//radius = -130e-6/'
+expect2 "neg_r.toml" "particle[0].radius" "> 0" -- --scene "$dir/neg_r.toml" --out "$dir/r.h5"
+variant big_dt 's/^dt = 4.5e-9/dt = 1e-5/'
+expect2 "big_dt.toml" "time.dt" "critical" "allow_above_critical" -- --scene "$dir/big_dt.toml" --out "$dir/r.h5"
+expect2 "missing_structure.h5" "structure" -- --scene "$good" --structure "$dir/missing_structure.h5" --out "$dir/r.h5"
+printf 'not hdf5' > "$dir/junk_structure.h5"
+expect2 "junk_structure.h5" -- --scene "$good" --structure "$dir/junk_structure.h5" --out "$dir/r.h5"
+printf '[time\n' > "$dir/syntax.toml"
+expect2 "syntax.toml" "line 1" -- --scene "$dir/syntax.toml" --out "$dir/r.h5"
+expect2 "--out" ".h5" -- --scene "$good" --out "$dir/r.txt"
+expect2 "--out" "does not exist" -- --scene "$good" --out "$dir/no/such/dir/r.h5"
+expect2 "missing_restart.h5" "--restart" -- --restart "$dir/missing_restart.h5" --out "$dir/r.h5"
+expect2 "--backend" "cuda" -- --scene "$good" --out "$dir/r.h5" --backend cuda
+expect2 "--nonsense" -- --scene "$good" --out "$dir/r.h5" --nonsense
+expect2 "--out" -- --scene "$good"
+if ls "$dir" | grep -q -e '\.tmp-' -e '^r\.' ; then echo "FAIL: output left behind: $(ls "$dir")"; fail=1; fi
+[ $fail -eq 0 ] && echo "bpm-run bad input: all cases exit 2 with file and field named, nothing left behind"
+exit $fail

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# bpm-run end to end: outputs and their layout (results.h5, .xdmf, .history.csv, summary), then
+# SIGINT during a run (exit 0, a checkpoint in the file) and --restart from it (no --scene: the
+# stored scene), whose history.csv must equal the uninterrupted run's byte for byte (the CSV holds
+# round-trip numbers, so this is the bit-for-bit check across processes).
+set -uo pipefail
+bin=$1; src=$2; dir=$3
+rm -rf "$dir"; mkdir -p "$dir"
+fail=0
+scenes=$src/data/scenes/validation
+check() { if ! eval "$1"; then echo "FAIL: $2"; fail=1; fi; }
+
+"$bin" -q --threads 1 --scene "$scenes/bond-modes-tension.toml" --out "$dir/t.h5" > "$dir/sum.txt" 2> "$dir/err.txt"
+check '[ $? -eq 0 ]' "bond-modes-tension run failed: $(cat "$dir/err.txt")"
+for f in t.h5 t.xdmf t.history.csv; do check "[ -s '$dir/$f' ]" "$f missing"; done
+check "grep -q 'ns per bond-step' '$dir/sum.txt'" "summary lacks ns per bond-step: $(cat "$dir/sum.txt")"
+check "grep -q 'energy balance' '$dir/sum.txt'" "summary lacks the energy balance"
+check "grep -q 'stopped (end_time) at step 100' '$dir/sum.txt'" "summary lacks the stop reason and steps"
+check "head -1 '$dir/t.history.csv' | grep -q '^time \[s\],step \[1\],kinetic_energy \[J\]'" "csv header"
+check "[ \$(wc -l < '$dir/t.history.csv') -eq 3 ]" "csv rows (start and end expected)"
+check "grep -q 't.h5:/snapshots/000001/particles/position' '$dir/t.xdmf'" "xdmf does not reference the snapshots"
+check "grep -q 'TopologyType=\"Polyline\"' '$dir/t.xdmf'" "xdmf has no bonds"
+check "! ls '$dir' | grep -q tmp-" "temporary left behind"
+
+# Progress with an ETA on stderr (without -q).
+"$bin" --scene "$scenes/bonded-lattice.toml" --out "$dir/ref.h5" > "$dir/sum_ref.txt" 2> "$dir/progress.txt"
+check '[ $? -eq 0 ]' "lattice run failed"
+check "grep -q 'ETA' '$dir/progress.txt'" "no progress/ETA on stderr"
+
+# SIGINT half way, then continue.
+"$bin" -q --scene "$scenes/bonded-lattice.toml" --out "$dir/int.h5" > "$dir/sum_int.txt" 2> "$dir/err_int.txt" &
+pid=$!
+sleep 1.5
+kill -INT $pid
+wait $pid; rc=$?
+check "[ $rc -eq 0 ]" "interrupted run exit $rc (expected 0): $(cat "$dir/err_int.txt")"
+check "grep -q 'interrupted' '$dir/err_int.txt'" "no interruption notice"
+check "grep -q 'stopped (interrupted)' '$dir/sum_int.txt'" "summary lacks 'interrupted'"
+check "[ -s '$dir/int.h5' ]" "interrupted run left no results file"
+"$bin" -q --restart "$dir/int.h5" --out "$dir/cont.h5" > "$dir/sum_cont.txt" 2> "$dir/err_cont.txt"
+check '[ $? -eq 0 ]' "restart failed: $(cat "$dir/err_cont.txt")"
+check "grep -q 'stopped (max_steps) at step 100000' '$dir/sum_cont.txt'" "continued run did not reach the end"
+check "cmp -s '$dir/ref.history.csv' '$dir/cont.history.csv'" "continued history differs from the uninterrupted one"
+
+# --backend cuda: runs where a device exists, else exit 2 with a clear message.
+"$bin" -q --backend cuda --scene "$scenes/bond-modes-tension.toml" --out "$dir/g.h5" > /dev/null 2> "$dir/err_g.txt"; rc=$?
+if [ $rc -ne 0 ]; then
+  check "[ $rc -eq 2 ]" "--backend cuda exit $rc"
+  check "grep -q -e 'no CUDA backend' -e 'no usable CUDA device' '$dir/err_g.txt'" "--backend cuda message: $(cat "$dir/err_g.txt")"
+fi
+[ $fail -eq 0 ] && echo "bpm-run end to end: outputs, summary, progress, SIGINT + restart (identical history) all pass"
+exit $fail
