@@ -2,6 +2,7 @@
 // scene, and every bad value is an InputError naming the file, the key path and what was expected.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 
 #include "common/error.h"
@@ -174,6 +175,23 @@ TEST(SceneToml, MissingFile) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/scene.toml"), std::string::npos);
   }
+}
+
+}  // namespace
+}  // namespace pbpm
+
+namespace pbpm {
+namespace {
+
+// Every scene shipped in data/scenes parses (the documented example included).
+TEST(SceneToml, ShippedScenesParse) {
+  int n = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(std::string(PBPM_SOURCE_DIR) + "/data/scenes")) {
+    if (e.path().extension() != ".toml") continue;
+    EXPECT_NO_THROW(parseSceneFile(e.path().string())) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 11);
 }
 
 }  // namespace
