@@ -347,6 +347,9 @@ void ResultsWriter::snapshot(const State<double>& s) {
   put(b, "rest_length", s.bonds.restLength, "m", false);
   put(b, "status", s.bonds.status, "1", false);
   put(b, "broken", brokenFlags(s.bonds.status), "1", false);
+  put(b, "shear_force", s.bonds.shearForce, "N", false);
+  put(b, "bending_moment", s.bonds.bendingMoment, "N m", false);
+  put(b, "torsion_moment", s.bonds.torsionMoment, "N m", false);
   std::vector<Vec3d> wallPoint;
   for (const auto& w : s.walls.plane) wallPoint.push_back(w.point);
   Hid w = group(g, "walls");
@@ -611,6 +614,10 @@ std::string resultsXdmf(const std::vector<SnapshotInfo>& snaps, std::size_t n, s
       o << "        </Geometry>\n";
       attribute(o, h5, "bond_radius", "Scalar", "Cell", g + "/bonds/radius", M);
       attribute(o, h5, "broken", "Scalar", "Cell", g + "/bonds/broken", M, "UChar", 1);
+      attribute(o, h5, "rest_length", "Scalar", "Cell", g + "/bonds/rest_length", M);
+      attribute(o, h5, "shear_force", "Vector", "Cell", g + "/bonds/shear_force", M + " 3");
+      attribute(o, h5, "bending_moment", "Vector", "Cell", g + "/bonds/bending_moment", M + " 3");
+      attribute(o, h5, "torsion_moment", "Scalar", "Cell", g + "/bonds/torsion_moment", M);
       o << "      </Grid>\n";
     }
     o << "    </Grid>\n";

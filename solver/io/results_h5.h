@@ -9,7 +9,7 @@
 //   /topology/        bond_pair (M x 2 int64), polyvertex (N int64): shared by all snapshots
 //   /snapshots/NNNNNN/ attributes time, step; particles/{position, velocity, angular_velocity,
 //                     force, torque, radius, mass, active}, bonds/{radius, rest_length, status,
-//                     broken}, walls/point
+//                     broken, shear_force, bending_moment, torsion_moment}, walls/point
 //   /events/          broken_bonds/{step, time, bond, mode, position},
 //                     removed_particles/{step, time, particle, position}
 //   /checkpoint/      the full State<double> (particles, bonds incl. frames and incremental loads,

@@ -83,6 +83,21 @@ void record(HistoryTable& h, Simulation<double>& sim, bool elastic) {
   for (std::size_t c = 0; c < row.size(); ++c) h.columns[c].push_back(row[c]);
 }
 
+// The part of a resolved scene that decides the dynamics: everything but the title, the end time,
+// the stop criteria and the outputs (which a restart may change to extend a run).
+std::vector<std::string> dynamicsPart(const std::string& resolved) {
+  std::vector<std::string> out;
+  std::istringstream in(resolved);
+  std::string section;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line[0] == '[') section = line;
+    if (section == "[stop]" || section == "[output]") continue;
+    if (line.rfind("title = ", 0) == 0 || (section == "[time]" && line.rfind("end_time = ", 0) == 0)) continue;
+    out.push_back(line);
+  }
+  return out;
+}
+
 std::string fmt(const char* f, double v) {
   char b[64];
   std::snprintf(b, sizeof b, f, v);
@@ -142,6 +157,18 @@ RunSummary runScene(const RunOptions& opt) {
     applyStructure(cfg, readStructure(f), sha256File(f));
   }
   resolveScene(cfg);
+  if (cp && !opt.scene.empty()) {
+    const std::vector<std::string> now = dynamicsPart(resolvedSceneToml(cfg));
+    const std::vector<std::string> then =
+        dynamicsPart(resolvedSceneToml(parseSceneText(cp->scene, opt.restart + " (its stored scene)")));
+    for (std::size_t k = 0; k < std::max(now.size(), then.size()); ++k) {
+      const std::string a = k < now.size() ? now[k] : "(end)", b = k < then.size() ? then[k] : "(end)";
+      if (a != b)
+        throw InputError(opt.scene + ": differs from the scene of --restart '" + opt.restart + "': '" + a +
+                         "' where it ran with '" + b + "'; a continued run may change only title, time.end_time, "
+                         "[stop] and [output]");
+    }
+  }
 
   std::optional<Simulation<double>> simHolder;
   try {

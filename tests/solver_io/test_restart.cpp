@@ -202,6 +202,28 @@ TEST(Restart, BadRestartFileIsInputError) {
     std::ofstream(other) << text;
   }
   EXPECT_THROW(run(other, "x.h5", "small.h5"), InputError);
+  // Same particles, other dynamics (friction): refused, naming the difference.
+  const std::string rough = (dir() / "rough.toml").string();
+  {
+    std::string text = kScene;
+    text.replace(text.find("friction = 0.4"), 14, "friction = 0.9");
+    std::ofstream(rough) << text;
+  }
+  try {
+    run(rough, "x.h5", "small.h5");
+    ADD_FAILURE() << "a scene with other dynamics continued a run";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("friction = 0.9"), std::string::npos) << e.what();
+  }
+  // A longer end time and other outputs are allowed.
+  const std::string longer = writeScene("longer.toml", "");
+  {
+    std::string text = kScene;
+    text.replace(text.find("end_time = 8e-5"), 15, "end_time = 9e-5");
+    text.replace(text.find("history_every_steps = 50"), 24, "history_every_steps = 25");
+    std::ofstream(longer) << text;
+  }
+  EXPECT_EQ(run(longer, "longer.h5", "small.h5").steps, 500u);
   EXPECT_FALSE(fs::exists(dir() / "x.h5"));
 }
 
