@@ -1,7 +1,10 @@
-find_package(nlohmann_json CONFIG REQUIRED)
-file(GLOB CT2BPM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ct2bpm/*.cpp)
-add_executable(ct2bpm ${CT2BPM_SOURCES})
-target_link_libraries(ct2bpm PRIVATE pelletbpm_imaging CLI11::CLI11 nlohmann_json::nlohmann_json)
+# ct2bpm: CT volume -> mask, surface, structure (needs the imaging libraries: OpenVDB, ITK).
+if(PELLETBPM_IMAGING)
+  find_package(nlohmann_json CONFIG REQUIRED)
+  file(GLOB CT2BPM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ct2bpm/*.cpp)
+  add_executable(ct2bpm ${CT2BPM_SOURCES})
+  target_link_libraries(ct2bpm PRIVATE pelletbpm_imaging CLI11::CLI11 nlohmann_json::nlohmann_json)
+endif()
 
 # bpm-run: scene.toml (+ structure.h5) -> results.h5 (solver/io/run.h). Links the CUDA backend
 # when it is built; otherwise --backend cuda is refused with exit code 2.

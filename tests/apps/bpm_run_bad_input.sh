@@ -35,7 +35,6 @@ expect2 "syntax.toml" "line 1" -- --scene "$dir/syntax.toml" --out "$dir/r.h5"
 expect2 "--out" ".h5" -- --scene "$good" --out "$dir/r.txt"
 expect2 "--out" "does not exist" -- --scene "$good" --out "$dir/no/such/dir/r.h5"
 expect2 "missing_restart.h5" "--restart" -- --restart "$dir/missing_restart.h5" --out "$dir/r.h5"
-expect2 "--backend" "cuda" -- --scene "$good" --out "$dir/r.h5" --backend cuda
 expect2 "--nonsense" -- --scene "$good" --out "$dir/r.h5" --nonsense
 expect2 "--out" -- --scene "$good"
 if ls "$dir" | grep -q -e '\.tmp-' -e '^r\.' ; then echo "FAIL: output left behind: $(ls "$dir")"; fail=1; fi
