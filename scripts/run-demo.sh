@@ -1,20 +1,28 @@
 #!/usr/bin/env bash
 # The main job on the built-in default data: pellet phantom -> CT volume file -> solid mask (.vdb)
-# -> external surface (Sect. 2.5.2) -> bonded-particle structure (Sect. 2.2.2, structure.h5 + .xdmf).
-# Usage: scripts/run-demo.sh [BUILD_DIR] [OUT_DIR] [--sample]
-# (later issues extend it with the solver runs and the comparison).
+# -> external surface (Sect. 2.5.2) -> bonded-particle structure (Sect. 2.2.2, structure.h5 + .xdmf)
+# -> the first 0.4 ms of a radial compression with bpm-run (data/scenes/demo-compression.toml;
+# results.h5 + .xdmf + history.csv). Usage: scripts/run-demo.sh [BUILD_DIR] [OUT_DIR] [--sample]
+# (later issues extend it with the devolatilization run and the comparison).
 set -euo pipefail
 build=${1:-build/release}
 out=${2:-out/demo}
 size=${3:-}
 bin="$build/apps/ct2bpm"
-[ -x "$bin" ] || { echo "run-demo: $bin not found; build first (see README)" >&2; exit 2; }
+run="$build/apps/bpm-run"
+here=$(cd "$(dirname "$0")/.." && pwd)
+for b in "$bin" "$run"; do
+  [ -x "$b" ] || { echo "run-demo: $b not found; build first (see README)" >&2; exit 2; }
+done
 mkdir -p "$out"
 "$bin" phantom $size --out "$out/phantom.mha" --truth "$out/phantom-truth.vdb" --json "$out/phantom.json" >/dev/null
 "$bin" mask --ct "$out/phantom.mha" --out "$out/mask.vdb" --json "$out/mask.json" >/dev/null
 "$bin" surface --mask "$out/mask.vdb" --out "$out/surface.vdb" --json "$out/surface.json" >/dev/null
 echo "run-demo: building the bonded-particle structure (about 2 min on 2 cores for the full pellet)" >&2
 "$bin" build --mask "$out/mask.vdb" --out "$out/structure.h5" --json "$out/structure.json" >/dev/null
+echo "run-demo: compressing it for 0.4 ms of simulated time (about 1.5 min on 2 cores for the full pellet)" >&2
+"$run" --scene "$here/data/scenes/demo-compression.toml" --structure "$out/structure.h5" --out "$out/results.h5" \
+  > "$out/results.txt"
 echo "run-demo: results in $out:"
 ls -l "$out"
 python3 - "$out" <<'PY' 2>/dev/null || cat "$out/surface.json"
@@ -27,4 +35,10 @@ print(f"surface: {s['boundary_voxels']} boundary voxels, external area {s['exter
       f"(cylinder's geometric area {p['geometric_area_m2']*1e6:.1f} mm^2)")
 print(f"structure: {b['particles']} particles, {b['bonds']} bonds ({b['bond_ratio']:.2f} per particle), "
       f"wall time {sum(b['seconds'].values()):.0f} s")
+import csv
+h = list(csv.DictReader(open(f"{d}/results.history.csv")))
+f = max(abs(float(r["wall1_force_x [N]"])) for r in h)
+print(f"solver:  {len(h)} history rows to t = {float(h[-1]['time [s]'])*1e3:.2f} ms, peak platen force {f:.3g} N, "
+      f"{h[-1]['broken_bonds [1]']} broken bonds")
+print(open(f"{d}/results.txt").read().strip())
 PY

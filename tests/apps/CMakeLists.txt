@@ -21,5 +21,5 @@ if(TARGET ct2bpm)
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/run-demo.sh ${PROJECT_BINARY_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/run_demo_sample --sample)
   set_tests_properties(Apps.run_demo_sample PROPERTIES LABELS apps TIMEOUT 300
-                       PASS_REGULAR_EXPRESSION "structure: [0-9]+ particles, [0-9]+ bonds")
+                       PASS_REGULAR_EXPRESSION "solver:  [0-9]+ history rows")
 endif()
