@@ -103,6 +103,66 @@ else
   status bench-cpu SKIPPED "not built"
 fi
 
+# 5a. bond-kernel occupancy variant (BOND_VARIANT="DOUBLE FLOAT": resident blocks per SM asked of
+# the compiler, see solver/cuda/bonds.cu): a second build of the benchmark only, same block.
+if [ -n "${BOND_VARIANT:-}" ] && [ -x build-gpu/bench/solver/bench_gpu_step ]; then
+  set -- $BOND_VARIANT
+  # shellcheck disable=SC2086
+  if timeout "$(budget 120 120)" cmake -S . -B build-gpu-lb $GEN -DCMAKE_BUILD_TYPE=Release -DPELLETBPM_IMAGING=OFF \
+       -DPELLETBPM_CUDA_BOND_MIN_BLOCKS_DOUBLE="$1" -DPELLETBPM_CUDA_BOND_MIN_BLOCKS_FLOAT="$2" $DEPS_CMAKE_FLAGS \
+       > "$OUT/configure_lb.log" 2>&1 &&
+     timeout "$(budget 150 100)" cmake --build build-gpu-lb -j16 --target bench_gpu_step > "$OUT/build_lb.log" 2>&1 &&
+     timeout "$(budget 90 60)" build-gpu-lb/bench/solver/bench_gpu_step > "$OUT/bench_gpu_lb.json" 2> "$OUT/bench_gpu_lb.err"; then
+    status bench-gpu-lb ok "min blocks double $1, float $2"
+    python3 -c "
+import json,sys; a=json.load(open('$OUT/bench_gpu.json')); b=json.load(open('$OUT/bench_gpu_lb.json'))
+for t in ('double','float'): print(f'  bond kernel min blocks ({sys.argv[1]}): {t} {a[t+\"_ms_per_step\"]:.4f} -> {b[t+\"_ms_per_step\"]:.4f} ms/step')
+" "$1/$2" || true
+  else
+    status bench-gpu-lb FAILED "see build_lb.log / bench_gpu_lb.err"
+  fi
+fi
+
+# 5b. per-kernel profile (PROFILE=1): Nsight Compute on two warm steps of the benchmark block, both
+# precisions, clocks as found; duration and DRAM bytes per kernel.
+if [ "${PROFILE:-0}" = 1 ] && command -v ncu > /dev/null && [ -x build-gpu/bench/solver/bench_gpu_step ]; then
+  for prec in float double; do
+    timeout "$(budget 90 20)" ncu --clock-control none --launch-skip 300 --launch-count 16 \
+      --metrics gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum --csv \
+      build-gpu/bench/solver/bench_gpu_step --steps 40 --repeats 1 --precision $prec \
+      > "$OUT/ncu_$prec.csv" 2> "$OUT/ncu_$prec.err" && status "ncu $prec" ok || status "ncu $prec" FAILED "see ncu_$prec.err"
+  done
+  python3 - "$OUT" << 'PY' || true
+import csv, io, os, sys, collections
+out = sys.argv[1]
+for prec in ("float", "double"):
+    path = os.path.join(out, f"ncu_{prec}.csv")
+    if not os.path.exists(path): continue
+    text = open(path).read()
+    start = text.find('"ID"')
+    if start < 0: print(prec, "no ncu table"); continue
+    rows = list(csv.DictReader(io.StringIO(text[start:])))
+    agg = collections.OrderedDict()
+    for r in rows:
+        name = r["Kernel Name"].split("(")[0].split("<")[0][-40:]
+        a = agg.setdefault(name, {"n": 0, "t": 0.0, "rd": 0.0, "wr": 0.0})
+        v = float(r["Metric Value"].replace(",", ""))
+        unit = r["Metric Unit"]
+        scale = {"ns": 1e-3, "nsecond": 1e-3, "us": 1.0, "usecond": 1.0, "ms": 1e3, "msecond": 1e3, "byte": 1, "Kbyte": 1e3, "Mbyte": 1e6, "Gbyte": 1e9}.get(unit, 1.0)
+        m = r["Metric Name"]
+        if m == "gpu__time_duration.sum": a["t"] += v * scale; a["n"] += 1
+        elif m == "dram__bytes_read.sum": a["rd"] += v * scale
+        elif m == "dram__bytes_write.sum": a["wr"] += v * scale
+    print(f"ncu {prec}: kernel, launches, us per launch, MB per launch (read+write), GB/s")
+    tot = 0.0
+    for k, a in agg.items():
+        n = max(a["n"], 1); t = a["t"] / n; mb = (a["rd"] + a["wr"]) / n / 1e6
+        tot += a["t"]
+        print(f"  {k:<40} {a['n']:>3} {t:>9.2f} {mb:>9.2f} {mb / max(t, 1e-9) * 1e3:>8.0f}")
+    print(f"  kernel time per step (2 steps profiled): {tot / 2:.2f} us")
+PY
+fi
+
 # 6. summary
 echo
 echo "================ gpu-check summary ($(elapsed) s) ================"

@@ -14,8 +14,20 @@ __device__ inline Vec3<T> zero3() {
   return {T(0), T(0), T(0)};
 }
 
+// Resident blocks of 256 threads per SM asked of the compiler for the bond kernel, per precision
+// (CMake PELLETBPM_CUDA_BOND_MIN_BLOCKS_DOUBLE / _FLOAT; 1 = no register cap). Uncapped it takes
+// 122 registers in double and 72 in float (2 and 3 blocks per SM); bench/NOTES.md has the trade.
+#ifndef PBPM_BOND_MIN_BLOCKS_DOUBLE
+#define PBPM_BOND_MIN_BLOCKS_DOUBLE 1
+#endif
+#ifndef PBPM_BOND_MIN_BLOCKS_FLOAT
+#define PBPM_BOND_MIN_BLOCKS_FLOAT 1
+#endif
 template <class T>
-__global__ void bondLoadsKernel(ParticleView<T> p, BondView<T> b, LoadView<T> load, TableView<T> tables, T dt,
+inline constexpr int kBondMinBlocks = sizeof(T) == 8 ? PBPM_BOND_MIN_BLOCKS_DOUBLE : PBPM_BOND_MIN_BLOCKS_FLOAT;
+
+template <class T>
+__global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(ParticleView<T> p, BondView<T> b, LoadView<T> load, TableView<T> tables, T dt,
                                 DeviceBreak* events, StepBlock* block) {
   const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= b.n) return;

@@ -110,6 +110,12 @@ private:
   cudaStream_t stream_ = nullptr;
   cuda::StepBlock* hostBlock_ = nullptr;  // pinned
   std::uint64_t syncs_ = 0;
+  // The next drift as predicted by the last gather (cuda::StepBlock): with it the step decides the
+  // neighbour rebuild and domain exits before the drift runs, so one host copy per step suffices.
+  unsigned long long nextDisp2Bits_ = 0, nextGrowthBits_ = 0;
+  unsigned nextLeaving_ = 0;
+  bool stepped_ = false;  // finish() follows a drift (step(), not prime())
+  bool tracked_ = false;  // the step's drift measured the displacement (checked against the prediction)
 
   DeviceArray<Vec3<T>> x_, v_, w_, f_, t_;
   DeviceArray<T> radius_, mass_, inertia_;
@@ -299,7 +305,11 @@ void CudaBackend<T>::step(StepStats& out) {
   out.neighboursRebuilt = false;
   const T dt = T(dt_), half = T(0.5 * dt_);
   const bool bounded = domain_.bounded();
+  // The drift still measures the displacement (a few MB of reads): finish() checks it against the
+  // prediction the decision below was taken on.
   const bool track = contacts_ && !rebuildRequested_;
+  stepped_ = true;
+  tracked_ = track;
   block_.zero(stream_);
   cuda::launchDrift<T>(particles(), gravity_, dt, half, tables_.damping, bounded, vec3Cast<T>(domain_.lo),
                        vec3Cast<T>(domain_.hi), track, nl_.xBuild.data(), nl_.rBuild.data(), leaving_.data(),
@@ -307,13 +317,13 @@ void CudaBackend<T>::step(StepStats& out) {
   s_.time += dt_;
   ++s_.step;
   moveWalls();
-  double maxDisp2 = 0, maxGrowth = 0;
-  if (bounded || track) {
+  if (bounded && nextLeaving_) {  // rare: particles leave the domain in this drift
     readBlock();
-    std::memcpy(&maxDisp2, &hostBlock_->maxDisp2Bits, sizeof(double));
-    std::memcpy(&maxGrowth, &hostBlock_->maxGrowthBits, sizeof(double));
-    if (bounded && hostBlock_->leaving) removeLeaving(out);
+    if (hostBlock_->leaving) removeLeaving(out);
   }
+  double maxDisp2 = 0, maxGrowth = 0;
+  std::memcpy(&maxDisp2, &nextDisp2Bits_, sizeof(double));
+  std::memcpy(&maxGrowth, &nextGrowthBits_, sizeof(double));
   if (contacts_ && (rebuildRequested_ || nl_.stale(T(std::sqrt(maxDisp2)), T(maxGrowth)))) {
     rebuild();
     out.neighboursRebuilt = true;
@@ -377,8 +387,11 @@ void CudaBackend<T>::forces(T dt, bool kick) {
   if (contacts_) cuda::launchPairLoads<T>(p, c, tab, dt, stream_);
   const cuda::WallSet<T> ws = walls();
   scratch_.resize(std::size_t(cuda::kSumWall + 3 * ws.count) * p.n);
+  const cuda::DriftPrediction<T> next{contacts_,           nl_.xBuild.data(),       nl_.rBuild.data(),
+                                      domain_.bounded(),    vec3Cast<T>(domain_.lo), vec3Cast<T>(domain_.hi),
+                                      T(dt_),               T(0.5 * dt_),            block_.data()};
   cuda::launchGather<T>(p, {dBondStart_.data(), dBondEntry_.data()}, bl, c, contacts_, ws, wallShear_.data(), tab,
-                        gravity_, dt, T(0.5 * dt_), kick, scratch_.data(), stream_);
+                        gravity_, dt, T(0.5 * dt_), kick, next, scratch_.data(), stream_);
 }
 
 template <class T>
@@ -389,6 +402,17 @@ void CudaBackend<T>::finish(StepStats& out) {
                      partial_.data(), blockSums(), stream_);
   readBlock();
   const cuda::StepBlock& r = *hostBlock_;
+  // The decisions of this step were taken on the last step's prediction; the drift's own
+  // measurement must equal it (same operations, same values; a mismatch is a bug, not physics).
+  if (stepped_ && tracked_ && (r.maxDisp2Bits != nextDisp2Bits_ || r.maxGrowthBits != nextGrowthBits_))
+    throw std::logic_error("CUDA backend: the drift's displacement differs from the gather's prediction");
+  if (stepped_ && domain_.bounded() && r.leaving != nextLeaving_)
+    throw std::logic_error("CUDA backend: " + std::to_string(r.leaving) + " particles left the domain, " +
+                           std::to_string(nextLeaving_) + " predicted");
+  stepped_ = tracked_ = false;
+  nextDisp2Bits_ = r.nextDisp2Bits;
+  nextGrowthBits_ = r.nextGrowthBits;
+  nextLeaving_ = r.nextLeaving;
   if (r.broken) {
     hostEvents_.resize(r.broken);
     PBPM_CUDA_CHECK(cudaMemcpyAsync(hostEvents_.data(), events_.data(), sizeof(cuda::DeviceBreak) * r.broken,
@@ -467,6 +491,8 @@ double cudaStepBytes(std::size_t n, std::size_t nb, std::size_t entries, std::si
   bytes += N * (1 + 4) + E * 4 + B * 3 * v3;
   if (contacts) bytes += N * 8 + P * (4 + 3 * v3);
   bytes += N * (3 * v3 + 3 * R + 2) + N * (2 * v3 + 2 * v3) + N * double(walls) * 2 * v3 + 2 * N * fields * 8;
+  // gather's prediction of the next drift: xBuild, rBuild (radius and mass are read above)
+  if (tracking) bytes += N * (v3 + R);
   return bytes;
 }
 

@@ -54,21 +54,70 @@ __global__ void driftKernel(ParticleView<T> p, Vec3<T> gravity, T dt, T half, Da
   }
 }
 
+// The next drift of particle k (driftKernel's operations on the values this gather leaves):
+// squared displacement from the neighbour-list build, radius growth, and whether it leaves the
+// domain.
+struct Predicted {
+  double disp2 = 0.0, growth = 0.0;
+  unsigned leaving = 0;
+};
+
 template <class T>
-__global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoad, PairView<T> pairs, bool usePairs,
-                             WallSet<T> walls, Vec3<T>* wallShear, TableView<T> tables, Vec3<T> gravity, T dt, T half,
-                             bool kick, double* scratch) {
-  const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k >= p.n) return;
+__device__ inline Predicted predictDrift(const ParticleView<T>& p, std::uint32_t k, Vec3<T> v, Vec3<T> force,
+                                         Vec3<T> weight, const TableView<T>& tables, bool prescribed,
+                                         const DriftPrediction<T>& next) {
+  Predicted r;
+  if (!next.track && !next.bounded) return r;
+  if (!prescribed) v = halfKick(v, force + weight, T(1) / p.mass[k], next.half, tables.damping, false);
+  const Vec3<T> x = p.x[k] + v * next.dt;
+  if (next.bounded && !(x.x >= next.lo.x && x.x <= next.hi.x && x.y >= next.lo.y && x.y <= next.hi.y &&
+                        x.z >= next.lo.z && x.z <= next.hi.z))
+    r.leaving = 1;
+  if (next.track) {
+    r.disp2 = double(norm2(x - next.xBuild[k]));
+    r.growth = fmax(0.0, double(p.radius[k] - next.rBuild[k]));
+  }
+  return r;
+}
+
+template <class T>
+__device__ inline Predicted gatherOne(ParticleView<T>& p, std::uint32_t k, const BondCsr& csr, const LoadView<T>& bondLoad,
+                                      const PairView<T>& pairs, bool usePairs, const WallSet<T>& walls,
+                                      Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt, T half,
+                                      bool kick, const DriftPrediction<T>& next, double* scratch) {
   const std::size_t n = p.n;
   const int nw = walls.count;
   double* out = scratch + k;
   if (!(p.flags[k] & kParticleActive)) {
     for (int f = 0; f < kSumWall + 3 * nw; ++f) out[f * n] = 0.0;
-    return;
+    return {};
   }
   Vec3<T> f = zero3<T>(), t = zero3<T>();
-  for (std::uint32_t e = csr.start[k]; e < csr.start[k + 1]; ++e) {
+  // The loads of a particle's bonds sit at scattered bond indices: issue kBatch of them before the
+  // first use (memory-level parallelism), then add them in CSR order as before, so the sums are
+  // the same bit for bit.
+  constexpr int kBatch = 4;
+  std::uint32_t e = csr.start[k];
+  const std::uint32_t eEnd = csr.start[k + 1];
+  for (; e + kBatch <= eEnd; e += kBatch) {
+    std::uint32_t entry[kBatch];
+    Vec3<T> bf[kBatch], bt[kBatch];
+#pragma unroll
+    for (int u = 0; u < kBatch; ++u) entry[u] = csr.entry[e + u];
+#pragma unroll
+    for (int u = 0; u < kBatch; ++u) {
+      const std::uint32_t bond = entry[u] >> 1;
+      bf[u] = bondLoad.force[bond];
+      bt[u] = (entry[u] & 1u) ? bondLoad.torqueJ[bond] : bondLoad.torqueI[bond];
+    }
+#pragma unroll
+    for (int u = 0; u < kBatch; ++u) {
+      if (entry[u] & 1u) f += bf[u];
+      else f -= bf[u];
+      t += bt[u];
+    }
+  }
+  for (; e < eEnd; ++e) {
     const std::uint32_t entry = csr.entry[e], bond = entry >> 1;
     if (entry & 1u) {
       f += bondLoad.force[bond];
@@ -105,14 +154,14 @@ __global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoa
   }
   p.f[k] = f;
   p.t[k] = t;
+  const Vec3<T> weight = gravity * p.mass[k];
   if (p.flags[k] & kParticlePrescribed) {
     out[kSumKinetic * n] = 0.0;
     out[kSumRotational * n] = 0.0;
     out[kSumPower * n] = fabs(double(dot(f, p.v[k]) + dot(t, p.w[k])));
     out[kSumMotion * n] = 0.0;
-    return;
+    return predictDrift(p, k, p.v[k], f, weight, tables, true, next);
   }
-  const Vec3<T> weight = gravity * p.mass[k];
   Vec3<T> v = p.v[k], om = p.w[k];
   if (kick) {
     v = halfKick(v, f + weight, T(1) / p.mass[k], half, tables.damping, true);
@@ -125,6 +174,27 @@ __global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoa
   out[kSumRotational * n] = rot;
   out[kSumPower * n] = fabs(double(dot(weight, v)));
   out[kSumMotion * n] = double(norm2(v)) / (double(p.radius[k]) * double(p.radius[k]));
+  return predictDrift(p, k, v, f, weight, tables, false, next);
+}
+
+template <class T>
+__global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoad, PairView<T> pairs, bool usePairs,
+                             WallSet<T> walls, Vec3<T>* wallShear, TableView<T> tables, Vec3<T> gravity, T dt, T half,
+                             bool kick, DriftPrediction<T> next, double* scratch) {
+  const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  Predicted r;
+  if (k < p.n)
+    r = gatherOne(p, k, csr, bondLoad, pairs, usePairs, walls, wallShear, tables, gravity, dt, half, kick, next,
+                  scratch);
+  if (!next.track && !next.bounded) return;  // uniform over the grid: the whole warp leaves together
+  // every lane of the warp gets here (the early exits are inside gatherOne)
+  const double disp2 = warpMax(r.disp2), growth = warpMax(r.growth);
+  const unsigned leaving = __reduce_add_sync(0xffffffffu, r.leaving);
+  if ((threadIdx.x & 31u) == 0) {
+    atomicMaxNonNegative(&next.block->nextDisp2Bits, disp2);
+    atomicMaxNonNegative(&next.block->nextGrowthBits, growth);
+    if (leaving) atomicAdd(&next.block->nextLeaving, leaving);
+  }
 }
 
 template <class T>
@@ -210,10 +280,10 @@ void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, T dt, T half, Dampin
 template <class T>
 void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, const PairView<T>& pairs, bool usePairs,
                   const WallSet<T>& walls, Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt,
-                  T half, bool kick, double* scratch, cudaStream_t s) {
+                  T half, bool kick, const DriftPrediction<T>& next, double* scratch, cudaStream_t s) {
   if (p.n == 0) return;
   gatherKernel<T><<<blocksFor(p.n, kThreads), kThreads, 0, s>>>(p, csr, bondLoad, pairs, usePairs, walls, wallShear,
-                                                                tables, gravity, dt, half, kick, scratch);
+                                                                tables, gravity, dt, half, kick, next, scratch);
   PBPM_CUDA_LAUNCHED();
 }
 
@@ -249,8 +319,8 @@ void launchReduce(const double* scratch, int fields, std::uint32_t n, int maxFie
   template void launchDrift<T>(const ParticleView<T>&, Vec3<T>, T, T, DampingParams<T>, bool, Vec3<T>, Vec3<T>,      \
                                bool, const Vec3<T>*, const T*, std::uint8_t*, StepBlock*, cudaStream_t);             \
   template void launchGather<T>(const ParticleView<T>&, BondCsr, LoadView<T>, const PairView<T>&, bool,              \
-                                const WallSet<T>&, Vec3<T>*, const TableView<T>&, Vec3<T>, T, T, bool, double*,      \
-                                cudaStream_t);                                                                       \
+                                const WallSet<T>&, Vec3<T>*, const TableView<T>&, Vec3<T>, T, T, bool,               \
+                                const DriftPrediction<T>&, double*, cudaStream_t);                                   \
   template void launchClearRemoved<T>(const ParticleView<T>&, const std::uint32_t*, std::uint32_t, cudaStream_t);    \
   template void launchParticleEnergy<T>(const ParticleView<T>&, const WallSet<T>&, const Vec3<T>*,                   \
                                         const TableView<T>&, double*, cudaStream_t);

@@ -84,10 +84,26 @@ inline constexpr int kSumFields = 4 + 3 * kMaxWalls;
 
 // What comes back to the host after a step (one copy). Max fields are non-negative doubles kept as
 // their bit patterns, so an integer atomicMax gives the exact maximum (order-independent).
+// maxDisp2Bits/maxGrowthBits/leaving: measured by this step's drift; next*: predicted by the gather
+// kernel for the next step's drift (the same operations on the same values, so the same numbers),
+// which lets the host decide the neighbour rebuild before that drift without a second copy.
 struct StepBlock {
   double sums[kSumFields];
   unsigned long long maxDisp2Bits, maxGrowthBits;
-  unsigned int leaving, broken;
+  unsigned long long nextDisp2Bits, nextGrowthBits;
+  unsigned int leaving, broken, nextLeaving;
+};
+
+// What the gather kernel needs to predict the next drift (see StepBlock).
+template <class T>
+struct DriftPrediction {
+  bool track;                 // neighbour-list displacement and radius growth since the build
+  const Vec3<T>* xBuild;
+  const T* rBuild;
+  bool bounded;               // domain exits
+  Vec3<T> lo, hi;
+  T dt, half;                 // the step's dt and dt/2 (also in prime(), whose force pass has dt = 0)
+  StepBlock* block;
 };
 
 struct DeviceBreak {
@@ -104,7 +120,7 @@ void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, T dt, T half, Dampin
 template <class T>
 void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, const PairView<T>& pairs, bool usePairs,
                   const WallSet<T>& walls, Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt,
-                  T half, bool kick, double* scratch, cudaStream_t s);
+                  T half, bool kick, const DriftPrediction<T>& next, double* scratch, cudaStream_t s);
 template <class T>
 void launchClearRemoved(const ParticleView<T>& p, const std::uint32_t* idx, std::uint32_t count, cudaStream_t s);
 template <class T>

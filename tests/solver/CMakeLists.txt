@@ -21,6 +21,12 @@ if(PELLETBPM_HAVE_CUDA AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_models_gpu.cu
   target_include_directories(test_models_gpu PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
   # CMake 3.25 (Debian 12) knows no CUDA20 dialect for nvcc; the models need only C++17.
   set_target_properties(test_models_gpu PROPERTIES CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON)
+  # Compiled as the solver's CUDA code is: without FMA contraction (PELLETBPM_CUDA_FMA off) the
+  # device evaluates every law bit for bit as the host does, and the test demands exactly that.
+  if(NOT PELLETBPM_CUDA_FMA)
+    target_compile_options(test_models_gpu PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-fmad=false>)
+    target_compile_definitions(test_models_gpu PRIVATE PBPM_TEST_NO_FMA=1)
+  endif()
   # Discovery would run the binary at build time; register it as one test instead.
   add_test(NAME test_models_gpu COMMAND test_models_gpu)
   set_tests_properties(test_models_gpu PROPERTIES LABELS gpu)

@@ -142,8 +142,18 @@ void compareDeviceWithHost(double tol) {
   EXPECT_LT(worst, tol);
 }
 
-TEST(ModelsGpu, DoubleMatchesHost) { compareDeviceWithHost<double>(1e-11); }
-TEST(ModelsGpu, FloatMatchesHost) { compareDeviceWithHost<float>(2e-5); }
+// Without FMA contraction (the build's default, as for the solver's kernels) host and device do
+// the same IEEE operations in the same order (sqrt and division are correctly rounded on both), so
+// the results must be identical. With contraction (PELLETBPM_CUDA_FMA=ON) the differences measured on
+// the H100 were 1.2e-11 (double) and 5.6e-4 (float, in quantities formed by cancellation); the
+// bounds leave a factor of ~4 above them.
+#ifdef PBPM_TEST_NO_FMA
+TEST(ModelsGpu, DoubleMatchesHost) { compareDeviceWithHost<double>(1e-300); }
+TEST(ModelsGpu, FloatMatchesHost) { compareDeviceWithHost<float>(1e-30f); }
+#else
+TEST(ModelsGpu, DoubleMatchesHost) { compareDeviceWithHost<double>(5e-11); }
+TEST(ModelsGpu, FloatMatchesHost) { compareDeviceWithHost<float>(2e-3); }
+#endif
 
 }  // namespace
 }  // namespace pbpm
