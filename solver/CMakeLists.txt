@@ -4,6 +4,7 @@ add_library(pbpm_solver STATIC
   scene.cpp
   scene_builder.cpp
   state.cpp
+  state_convert.cpp
   neighbor.cpp
   timestep_estimate.cpp
   cpu/cpu_backend.cpp

@@ -20,9 +20,11 @@
 namespace {
 
 #ifdef PBPM_HAVE_CUDA_BACKEND
-std::unique_ptr<pbpm::Backend<double>> cudaFactory(pbpm::State<double>& state, const pbpm::ModelTables<double>&,
-                                                   const pbpm::Scene& scene) {
-  return pbpm::makeCudaBackend<double>(state, scene);
+// One factory per real type: RunOptions::backend (double) and backendFloat (float).
+template <class T>
+std::unique_ptr<pbpm::Backend<T>> cudaFactory(pbpm::State<T>& state, const pbpm::ModelTables<T>&,
+                                              const pbpm::Scene& scene) {
+  return pbpm::makeCudaBackend<T>(state, scene);
 }
 #endif
 
@@ -41,6 +43,10 @@ int main(int argc, char** argv) {
   app.add_option("--backend", backend, "cpu or cuda")->check(CLI::IsMember({"cpu", "cuda"}));
   app.add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
   app.add_option("--restart", opt.restart, "continue from the checkpoint of this results file");
+  app.add_option("--precision", opt.precision,
+                 "real type of the solver: double (default) or float; outputs are float64 either way; with "
+                 "--restart the checkpoint's (another one is refused)")
+      ->check(CLI::IsMember({"double", "float"}));
   app.add_flag("-q,--quiet", opt.quiet, "no progress output");
   try {
     app.parse(argc, argv);
@@ -57,7 +63,8 @@ int main(int argc, char** argv) {
 #ifdef PBPM_HAVE_CUDA_BACKEND
       if (!cudaAvailable())
         throw InputError("--backend cuda: no usable CUDA device on this machine (driver or GPU missing)");
-      opt.backend = &cudaFactory;
+      opt.backend = &cudaFactory<double>;
+      opt.backendFloat = &cudaFactory<float>;
       opt.backendName = "cuda";
 #else
       throw InputError("--backend cuda: this build has no CUDA backend (nvcc was not found when it was configured); "

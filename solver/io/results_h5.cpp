@@ -298,7 +298,10 @@ std::vector<std::uint8_t> brokenFlags(const std::vector<std::uint8_t>& status) {
 // ------------------------------------------------------------------------------------------------
 // Writer
 
-ResultsWriter::ResultsWriter(const std::string& path, const ResultsInfo& info, const State<double>& s) : path_(path) {
+ResultsWriter::ResultsWriter(const std::string& path, const ResultsInfo& info, const State<double>& s)
+    : path_(path), precision_(info.precision) {
+  if (precision_ != "double" && precision_ != "float")
+    throw std::logic_error("ResultsWriter: precision '" + precision_ + "'; expected double or float");
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
   H5Pset_obj_track_times(fcpl, 0);
@@ -311,6 +314,7 @@ ResultsWriter::ResultsWriter(const std::string& path, const ResultsInfo& info, c
   stringAttr(f, "scene_file", info.sceneFile);
   stringAttr(f, "structure_file", info.structureFile);
   stringAttr(f, "backend", info.backend);
+  stringAttr(f, "precision", precision_);
   stringAttr(f, "restarted_from", info.restartedFrom);
   scalarAttr<std::int64_t>(f, "complete", 0);
   stringAttr(f, "stop_reason", "running");
@@ -421,7 +425,7 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
   scalarAttr<double>(c, "energy_budget", log.energyBudget);
   scalarAttr<std::uint64_t>(c, "history_rows", h.rows());
   scalarAttr<std::uint64_t>(c, "snapshots", snapshots_.size());
-  stringAttr(c, "precision", "float64");
+  stringAttr(c, "precision", precision_);
   const ParticleArrays<double>& q = s.particles;
   Hid p = group(c, "particles");
   put(p, "position", q.position, "m", true);
@@ -485,6 +489,11 @@ Checkpoint readCheckpoint(const std::string& path) {
   cp.scene = r.stringAttr("/", "scene");
   cp.sceneFile = r.stringAttr("/", "scene_file");
   cp.structureFile = r.stringAttr("/", "structure_file");
+  // Files written before float runs existed say "float64" (or nothing): double runs.
+  cp.precision = r.stringAttr("/checkpoint", "precision");
+  if (cp.precision.empty() || cp.precision == "float64") cp.precision = "double";
+  if (cp.precision != "double" && cp.precision != "float")
+    r.fail("/checkpoint", "attribute precision is '" + cp.precision + "'; expected 'double' or 'float'");
   State<double>& s = cp.state;
   s.time = r.attr<double>("/checkpoint", "time");
   s.step = r.attr<std::uint64_t>("/checkpoint", "step");

@@ -3,8 +3,9 @@
 // with its .xdmf sidecar (ParaView) and history.csv. HDF5 C API, serial: one thread at a time.
 //
 //   /                 attributes: format = "pelletbpm-results", format_version, units, scene (the
-//                     resolved scene, TOML), scene_file, structure_file, backend, complete (0/1),
-//                     stop_reason
+//                     resolved scene, TOML), scene_file, structure_file, backend, precision
+//                     ("double" or "float": the solver's real type; every dataset is float64
+//                     either way), complete (0/1), stop_reason
 //   /history/<column> 1-D, one row per record (HistoryTable); each has a "units" attribute
 //   /topology/        bond_pair (M x 2 int64), polyvertex (N int64): shared by all snapshots
 //   /snapshots/NNNNNN/ attributes time, step; particles/{position, velocity, angular_velocity,
@@ -12,11 +13,12 @@
 //                     broken, shear_force, bending_moment, torsion_moment}, walls/point
 //   /events/          broken_bonds/{step, time, bond, mode, position},
 //                     removed_particles/{step, time, particle, position}
-//   /checkpoint/      the full State<double> (particles, bonds incl. frames and incremental loads,
+//   /checkpoint/      the full state in float64 (particles, bonds incl. frames and incremental loads,
 //                     walls, contact pairs and tangential history, wall tangential history), its
 //                     time and step, the event logs and the energy watch: enough to continue
-//                     bit-for-bit on the CPU backend; attribute history_rows (the /history rows
-//                     written with it)
+//                     bit-for-bit on the CPU backend (a float run's state converted exactly to
+//                     double: solver/state_convert.h); attributes history_rows (the /history rows
+//                     written with it) and precision (the run's, as the root's)
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -52,6 +54,7 @@ HistoryTable makeHistoryTable(std::size_t walls);
 struct ResultsInfo {
   std::string scene;          // resolved scene (TOML)
   std::string sceneFile, structureFile, backend, restartedFrom;
+  std::string precision = "double";  // the run's real type: "double" or "float"
 };
 
 struct SnapshotInfo {
@@ -82,13 +85,14 @@ public:
   void finish(bool complete, const std::string& stopReason);
 
 private:
-  std::string path_;
+  std::string path_, precision_;
   long long file_ = -1;
   std::vector<SnapshotInfo> snapshots_;
 };
 
 struct Checkpoint {
-  State<double> state;
+  State<double> state;        // a float run's values, exactly (convertState<float> gives them back)
+  std::string precision;      // "double" or "float": the real type of the run that wrote it
   RunLog log;
   HistoryTable history;       // the rows up to the checkpoint
   std::string scene;          // the resolved scene it ran

@@ -9,6 +9,7 @@
 #include <limits>
 #include <optional>
 #include <sstream>
+#include <type_traits>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -16,6 +17,7 @@
 #include "common/sha256.h"
 #include "solver/io/results_h5.h"
 #include "solver/io/scene_toml.h"
+#include "solver/state_convert.h"
 #include "structure/structure_io.h"
 
 namespace pbpm {
@@ -40,7 +42,8 @@ bool due(std::uint64_t everySteps, double everyTime, std::uint64_t step, double 
   return everyTime > 0 && std::floor(t / everyTime) > std::floor(tPrev / everyTime);
 }
 
-std::string stopReason(const RunConfig& c, const Simulation<double>& sim) {
+template <class T>
+std::string stopReason(const RunConfig& c, const Simulation<T>& sim) {
   const StopCriteria& s = c.stop;
   const double dt = sim.dt();
   if (s.endTime > 0 && s.endTime - sim.time() <= 1e-9 * dt) return "end_time";
@@ -54,17 +57,18 @@ std::string stopReason(const RunConfig& c, const Simulation<double>& sim) {
   return "";
 }
 
-void record(HistoryTable& h, Simulation<double>& sim, bool elastic) {
+template <class T>
+void record(HistoryTable& h, Simulation<T>& sim, bool elastic) {
   sim.syncToHost();
   const StepStats& st = sim.lastStep();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const Energies e = elastic ? sim.energies() : Energies{nan, nan, nan, nan};
-  const ParticleArrays<double>& p = sim.state().particles;
+  const ParticleArrays<T>& p = sim.state().particles;
   double maxF = 0, maxT = 0;
   for (std::size_t k = 0; k < p.size(); ++k) {
     if (!p.active(k)) continue;
-    maxF = std::max(maxF, norm(p.force[k]));
-    maxT = std::max(maxT, norm(p.torque[k]));
+    maxF = std::max(maxF, double(norm(p.force[k])));
+    maxT = std::max(maxT, double(norm(p.torque[k])));
   }
   std::vector<double> row = {sim.time(),
                              double(sim.stepCount()),
@@ -98,6 +102,17 @@ std::vector<std::string> dynamicsPart(const std::string& resolved) {
   return out;
 }
 
+// The state as the results writer takes it: double as it is, float converted (exactly) into `buffer`.
+template <class T>
+const State<double>& inDouble(const State<T>& s, State<double>& buffer) {
+  if constexpr (std::is_same_v<T, double>) {
+    return s;
+  } else {
+    buffer = convertState<double>(s);
+    return buffer;
+  }
+}
+
 std::string fmt(const char* f, double v) {
   char b[64];
   std::snprintf(b, sizeof b, f, v);
@@ -113,7 +128,8 @@ std::string RunSummary::summaryText() const {
     << fmt("%.4g", criticalDt) << " s)\n";
   o << "  wall time " << fmt("%.3f", wallSeconds) << " s";
   if (bonds) o << ", " << fmt("%.2f", nsPerBondStep) << " ns per bond-step";
-  o << " (" << particles << " particles, " << bonds << " bonds)\n";
+  o << " (" << particles << " particles, " << bonds << " bonds; " << backend << " backend, " << precision
+    << " precision)\n";
   o << "  broken bonds " << brokenBonds << " of " << bonds;
   if (bonds) o << " (" << fmt("%.3g", 100.0 * double(brokenBonds) / double(bonds)) << " %)";
   o << ", removed particles " << removedParticles << "\n";
@@ -124,7 +140,149 @@ std::string RunSummary::summaryText() const {
   return o.str();
 }
 
+namespace {
+
+// The run itself, for the chosen real type T (runScene has read and checked the inputs).
+template <class T>
+RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Checkpoint>& cp,
+                   const std::string& precision, BackendFactory<T> backend) {
+  std::optional<Simulation<T>> simHolder;
+  try {
+    simHolder.emplace(cfg.scene, backend);
+  } catch (const InputError& e) {
+    // Simulation's own message (the limit and how it was estimated), in the scene file's terms.
+    std::string m = e.what();
+    for (const auto& [from, to] : {std::pair<std::string, std::string>{"scene: timestep.dt", cfg.sceneFile + ": time.dt"},
+                                   {"timestep.allowAboveCritical", "time.allow_above_critical = true"}})
+      if (const auto at = m.find(from); at != std::string::npos) m.replace(at, from.size(), to);
+    throw InputError(m);
+  }
+  Simulation<T>& sim = *simHolder;
+  HistoryTable history = makeHistoryTable(cfg.scene.walls.size());
+  if (cp) {
+    State<T> saved = convertState<T>(cp->state);  // float: exact (it was written from float)
+    const State<T>& now = sim.state();
+    if (saved.particles.size() != now.particles.size() || saved.bonds.size() != now.bonds.size() ||
+        saved.walls.size() != now.walls.size())
+      throw InputError("--restart '" + opt.restart + "': its checkpoint has " + std::to_string(saved.particles.size()) +
+                       " particles, " + std::to_string(saved.bonds.size()) + " bonds and " +
+                       std::to_string(saved.walls.size()) + " walls; the scene has " +
+                       std::to_string(now.particles.size()) + ", " + std::to_string(now.bonds.size()) + " and " +
+                       std::to_string(now.walls.size()));
+    saved.walls.name = now.walls.name;
+    sim.restore(saved, cp->log);
+    history = cp->history;
+  }
+
+  ResultsInfo info;
+  info.scene = resolvedSceneToml(cfg);
+  info.sceneFile = cfg.sceneFile;
+  info.structureFile = cfg.structure.file;
+  info.backend = sim.backendName();
+  info.restartedFrom = opt.restart;
+  info.precision = precision;
+  const fs::path outPath(opt.out);
+  AtomicOutput h5(outPath);
+  std::optional<ResultsWriter> writer;
+  State<double> buffer;  // float runs: the state in double for the writer
+  writer.emplace(h5.tmp().string(), info, inDouble(sim.state(), buffer));
+  const bool elastic = cfg.output.elasticEnergy;
+  const OutputSettings& out = cfg.output;
+  if (cp) {
+    // The earlier run wrote a record and a snapshot where it stopped; off the schedule, they are
+    // left out of the continued series, so that it is the uninterrupted run's.
+    const double dt = sim.dt();
+    const auto scheduled = [dt](std::uint64_t every, double everyTime, std::uint64_t step, double t) {
+      return step == 0 || due(every, everyTime, step, t, t - dt);
+    };
+    if (history.rows() > 1 && history.column("step").back() == double(sim.stepCount()) &&
+        !scheduled(out.historyEverySteps, out.historyEveryTime, sim.stepCount(), sim.time()))
+      history.truncate(history.rows() - 1);
+    writer->copySnapshots(opt.restart, sim.stepCount(), [&](std::uint64_t step, double t) {
+      return scheduled(out.snapshotEverySteps, out.snapshotEveryTime, step, t);
+    });
+  } else {
+    record(history, sim, elastic);
+    writer->snapshot(inDouble(sim.state(), buffer));
+  }
+
+  RunSummary sum;
+  sum.dt = sim.dt();
+  sum.criticalDt = sim.timestepEstimate().critical;
+  const std::uint64_t step0 = sim.stepCount();
+  std::uint64_t planned = std::numeric_limits<std::uint64_t>::max();
+  if (cfg.stop.endTime > 0)
+    planned = static_cast<std::uint64_t>(std::max(0.0, std::ceil((cfg.stop.endTime - sim.time()) / sim.dt() - 1e-9)));
+  if (cfg.stop.maxSteps) planned = std::min(planned, cfg.stop.maxSteps > step0 ? cfg.stop.maxSteps - step0 : 0);
+
+  Progress progress("bpm-run", opt.quiet);
+  progress.stage("steps", planned);
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto lastCheckpoint = t0;
+  std::string reason = stopReason(cfg, sim);
+  while (reason.empty()) {
+    const double tPrev = sim.time();
+    sim.step();
+    progress.advance();
+    reason = Progress::cancelled() ? "interrupted" : stopReason(cfg, sim);
+    const std::uint64_t step = sim.stepCount();
+    const double t = sim.time();
+    if (!reason.empty() || due(out.historyEverySteps, out.historyEveryTime, step, t, tPrev)) record(history, sim, elastic);
+    if (!reason.empty() || due(out.snapshotEverySteps, out.snapshotEveryTime, step, t, tPrev)) {
+      sim.syncToHost();
+      writer->snapshot(inDouble(sim.state(), buffer));
+    }
+    const auto now = Clock::now();
+    if (reason.empty() &&
+        ((out.checkpointEverySteps && step % out.checkpointEverySteps == 0) ||
+         (out.checkpointEveryWallSeconds > 0 &&
+          std::chrono::duration<double>(now - lastCheckpoint).count() >= out.checkpointEveryWallSeconds))) {
+      sim.syncToHost();
+      writer->checkpoint(inDouble(sim.state(), buffer), sim.runLog(), history);
+      lastCheckpoint = Clock::now();
+    }
+  }
+  progress.done();
+  sum.wallSeconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  sim.syncToHost();
+  writer->checkpoint(inDouble(sim.state(), buffer), sim.runLog(), history);
+  writer->finish(reason != "interrupted", reason);
+  const std::vector<SnapshotInfo> snaps = writer->snapshots();
+  writer.reset();
+
+  const fs::path xdmf = outPath.parent_path() / (outPath.stem().string() + ".xdmf");
+  const fs::path csv = outPath.parent_path() / (outPath.stem().string() + ".history.csv");
+  writeText(xdmf, resultsXdmf(snaps, sim.state().particles.size(), sim.state().bonds.size(), outPath.filename().string()));
+  writeText(csv, historyCsv(history));
+  h5.commit();
+
+  sum.steps = sim.stepCount() - step0;
+  sum.totalSteps = sim.stepCount();
+  sum.simulatedTime = sim.time();
+  sum.particles = sim.state().particles.size();
+  sum.bonds = sim.state().bonds.size();
+  sum.nsPerBondStep = sum.bonds && sum.steps ? sum.wallSeconds * 1e9 / (double(sum.steps) * double(sum.bonds)) : 0;
+  sum.brokenBonds = sim.breakEvents().size();
+  sum.removedParticles = sim.removalEvents().size();
+  const auto& total = history.column("total_energy");
+  const auto& budget = history.column("energy_budget");
+  if (!total.empty()) {
+    sum.energyStart = total.front();
+    sum.energyEnd = total.back();
+    sum.workBound = budget.back() - budget.front();
+  }
+  sum.stopReason = reason;
+  sum.backend = sim.backendName();
+  sum.precision = precision;
+  return sum;
+}
+
+}  // namespace
+
 RunSummary runScene(const RunOptions& opt) {
+  if (!opt.precision.empty() && opt.precision != "double" && opt.precision != "float")
+    throw InputError("--precision '" + opt.precision + "': expected double or float");
   if (opt.out.empty()) throw InputError("--out: missing; expected the results file name (results.h5)");
   if (fs::path(opt.out).extension() != ".h5")
     throw InputError("--out '" + opt.out + "': expected a file name ending in .h5");
@@ -136,6 +294,10 @@ RunSummary runScene(const RunOptions& opt) {
     if (fs::weakly_canonical(opt.restart) == fs::weakly_canonical(opt.out))
       throw InputError("--restart '" + opt.restart + "': expected a file other than --out");
     cp = readCheckpoint(opt.restart);
+    if (!opt.precision.empty() && opt.precision != cp->precision)
+      throw InputError("--precision " + opt.precision + ": --restart '" + opt.restart + "' ran in precision " +
+                       cp->precision + "; a continued run keeps its precision (omit --precision, or give --precision " +
+                       cp->precision + ")");
     cfg = opt.scene.empty() ? parseSceneText(cp->scene, opt.restart + " (its stored scene)") : parseSceneFile(opt.scene);
   } else {
     if (opt.scene.empty()) throw InputError("--scene: missing; expected a scene file (scene.toml)");
@@ -169,133 +331,9 @@ RunSummary runScene(const RunOptions& opt) {
                          "[stop] and [output]");
     }
   }
-
-  std::optional<Simulation<double>> simHolder;
-  try {
-    simHolder.emplace(cfg.scene, opt.backend);
-  } catch (const InputError& e) {
-    // Simulation's own message (the limit and how it was estimated), in the scene file's terms.
-    std::string m = e.what();
-    for (const auto& [from, to] : {std::pair<std::string, std::string>{"scene: timestep.dt", cfg.sceneFile + ": time.dt"},
-                                   {"timestep.allowAboveCritical", "time.allow_above_critical = true"}})
-      if (const auto at = m.find(from); at != std::string::npos) m.replace(at, from.size(), to);
-    throw InputError(m);
-  }
-  Simulation<double>& sim = *simHolder;
-  HistoryTable history = makeHistoryTable(cfg.scene.walls.size());
-  if (cp) {
-    State<double>& saved = cp->state;
-    const State<double>& now = sim.state();
-    if (saved.particles.size() != now.particles.size() || saved.bonds.size() != now.bonds.size() ||
-        saved.walls.size() != now.walls.size())
-      throw InputError("--restart '" + opt.restart + "': its checkpoint has " + std::to_string(saved.particles.size()) +
-                       " particles, " + std::to_string(saved.bonds.size()) + " bonds and " +
-                       std::to_string(saved.walls.size()) + " walls; the scene has " +
-                       std::to_string(now.particles.size()) + ", " + std::to_string(now.bonds.size()) + " and " +
-                       std::to_string(now.walls.size()));
-    saved.walls.name = now.walls.name;
-    sim.restore(saved, cp->log);
-    history = cp->history;
-  }
-
-  ResultsInfo info;
-  info.scene = resolvedSceneToml(cfg);
-  info.sceneFile = cfg.sceneFile;
-  info.structureFile = cfg.structure.file;
-  info.backend = sim.backendName();
-  info.restartedFrom = opt.restart;
-  const fs::path outPath(opt.out);
-  AtomicOutput h5(outPath);
-  std::optional<ResultsWriter> writer;
-  writer.emplace(h5.tmp().string(), info, sim.state());
-  const bool elastic = cfg.output.elasticEnergy;
-  const OutputSettings& out = cfg.output;
-  if (cp) {
-    // The earlier run wrote a record and a snapshot where it stopped; off the schedule, they are
-    // left out of the continued series, so that it is the uninterrupted run's.
-    const double dt = sim.dt();
-    const auto scheduled = [dt](std::uint64_t every, double everyTime, std::uint64_t step, double t) {
-      return step == 0 || due(every, everyTime, step, t, t - dt);
-    };
-    if (history.rows() > 1 && history.column("step").back() == double(sim.stepCount()) &&
-        !scheduled(out.historyEverySteps, out.historyEveryTime, sim.stepCount(), sim.time()))
-      history.truncate(history.rows() - 1);
-    writer->copySnapshots(opt.restart, sim.stepCount(), [&](std::uint64_t step, double t) {
-      return scheduled(out.snapshotEverySteps, out.snapshotEveryTime, step, t);
-    });
-  } else {
-    record(history, sim, elastic);
-    writer->snapshot(sim.state());
-  }
-
-  RunSummary sum;
-  sum.dt = sim.dt();
-  sum.criticalDt = sim.timestepEstimate().critical;
-  const std::uint64_t step0 = sim.stepCount();
-  std::uint64_t planned = std::numeric_limits<std::uint64_t>::max();
-  if (cfg.stop.endTime > 0)
-    planned = static_cast<std::uint64_t>(std::max(0.0, std::ceil((cfg.stop.endTime - sim.time()) / sim.dt() - 1e-9)));
-  if (cfg.stop.maxSteps) planned = std::min(planned, cfg.stop.maxSteps > step0 ? cfg.stop.maxSteps - step0 : 0);
-
-  Progress progress("bpm-run", opt.quiet);
-  progress.stage("steps", planned);
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
-  auto lastCheckpoint = t0;
-  std::string reason = stopReason(cfg, sim);
-  while (reason.empty()) {
-    const double tPrev = sim.time();
-    sim.step();
-    progress.advance();
-    reason = Progress::cancelled() ? "interrupted" : stopReason(cfg, sim);
-    const std::uint64_t step = sim.stepCount();
-    const double t = sim.time();
-    if (!reason.empty() || due(out.historyEverySteps, out.historyEveryTime, step, t, tPrev)) record(history, sim, elastic);
-    if (!reason.empty() || due(out.snapshotEverySteps, out.snapshotEveryTime, step, t, tPrev)) {
-      sim.syncToHost();
-      writer->snapshot(sim.state());
-    }
-    const auto now = Clock::now();
-    if (reason.empty() &&
-        ((out.checkpointEverySteps && step % out.checkpointEverySteps == 0) ||
-         (out.checkpointEveryWallSeconds > 0 &&
-          std::chrono::duration<double>(now - lastCheckpoint).count() >= out.checkpointEveryWallSeconds))) {
-      sim.syncToHost();
-      writer->checkpoint(sim.state(), sim.runLog(), history);
-      lastCheckpoint = Clock::now();
-    }
-  }
-  progress.done();
-  sum.wallSeconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  sim.syncToHost();
-  writer->checkpoint(sim.state(), sim.runLog(), history);
-  writer->finish(reason != "interrupted", reason);
-  const std::vector<SnapshotInfo> snaps = writer->snapshots();
-  writer.reset();
-
-  const fs::path xdmf = outPath.parent_path() / (outPath.stem().string() + ".xdmf");
-  const fs::path csv = outPath.parent_path() / (outPath.stem().string() + ".history.csv");
-  writeText(xdmf, resultsXdmf(snaps, sim.state().particles.size(), sim.state().bonds.size(), outPath.filename().string()));
-  writeText(csv, historyCsv(history));
-  h5.commit();
-
-  sum.steps = sim.stepCount() - step0;
-  sum.totalSteps = sim.stepCount();
-  sum.simulatedTime = sim.time();
-  sum.particles = sim.state().particles.size();
-  sum.bonds = sim.state().bonds.size();
-  sum.nsPerBondStep = sum.bonds && sum.steps ? sum.wallSeconds * 1e9 / (double(sum.steps) * double(sum.bonds)) : 0;
-  sum.brokenBonds = sim.breakEvents().size();
-  sum.removedParticles = sim.removalEvents().size();
-  const auto& total = history.column("total_energy");
-  const auto& budget = history.column("energy_budget");
-  if (!total.empty()) {
-    sum.energyStart = total.front();
-    sum.energyEnd = total.back();
-    sum.workBound = budget.back() - budget.front();
-  }
-  sum.stopReason = reason;
-  return sum;
+  const std::string precision = cp ? cp->precision : opt.precision.empty() ? "double" : opt.precision;
+  if (precision == "float") return runWith<float>(opt, cfg, cp, precision, opt.backendFloat);
+  return runWith<double>(opt, cfg, cp, precision, opt.backend);
 }
 
 }  // namespace pbpm

@@ -15,7 +15,11 @@ struct RunOptions {
   std::string structure;   // structure.h5 (overrides [structure].file)
   std::string out;         // results.h5; <stem>.xdmf and <stem>.history.csv are written next to it
   std::string restart;     // results.h5 of an earlier run to continue from its checkpoint
-  BackendFactory<double> backend = nullptr;  // nullptr: CPU
+  // The solver's real type: "double", "float", or "" = double, with restart the checkpoint's (a
+  // restart given another precision than its checkpoint's is refused). Outputs are float64 either way.
+  std::string precision;
+  BackendFactory<double> backend = nullptr;       // for precision double; nullptr: CPU
+  BackendFactory<float> backendFloat = nullptr;   // for precision float; nullptr: CPU
   std::string backendName = "cpu";
   bool quiet = false;
 };
@@ -31,6 +35,8 @@ struct RunSummary {
   double workBound = 0;           // J, upper bound of the work put in (walls, prescribed, gravity)
   double dt = 0, criticalDt = 0;  // s
   std::string stopReason;         // end_time, max_steps, broken_bond_fraction, kinetic_energy, interrupted
+  std::string backend;            // "cpu" or "cuda"
+  std::string precision;          // "double" or "float"
   std::string summaryText() const;
 };
 

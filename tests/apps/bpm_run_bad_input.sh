@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # bpm-run bad input: exit code 2, a message naming the file and the field (and what was expected),
-# and no output file (nor a temporary) left behind.
+# and no output file (nor a temporary) left behind; also --restart with another --precision than the
+# checkpoint's.
 set -uo pipefail
 bin=$1; src=$2; dir=$3
 rm -rf "$dir"; mkdir -p "$dir"
@@ -36,6 +37,14 @@ expect2 "--out" ".h5" -- --scene "$good" --out "$dir/r.txt"
 expect2 "--out" "does not exist" -- --scene "$good" --out "$dir/no/such/dir/r.h5"
 expect2 "missing_restart.h5" "--restart" -- --restart "$dir/missing_restart.h5" --out "$dir/r.h5"
 expect2 "--nonsense" -- --scene "$good" --out "$dir/r.h5" --nonsense
+expect2 "--precision" "half" -- --scene "$good" --out "$dir/r.h5" --precision half
+# --restart keeps the precision of its checkpoint: another one given is refused.
+if "$bin" -q --precision float --scene "$good" --out "$dir/float_run.h5" > "$dir/float_run.txt" 2>&1; then
+  expect2 "--precision double" "float_run.h5" "ran in precision float" -- \
+    --restart "$dir/float_run.h5" --precision double --out "$dir/r.h5"
+else
+  echo "FAIL: the float run for the restart case failed: $(cat "$dir/float_run.txt")"; fail=1
+fi
 expect2 "--out" -- --scene "$good"
 if ls "$dir" | grep -q -e '\.tmp-' -e '^r\.' ; then echo "FAIL: output left behind: $(ls "$dir")"; fail=1; fi
 [ $fail -eq 0 ] && echo "bpm-run bad input: all cases exit 2 with file and field named, nothing left behind"

@@ -4,12 +4,15 @@
 // tangential history (bonded pairs overlap), rolling friction, a moving wall with its tangential
 // history, gravity, local damping, neighbour-list rebuilds before and after the restart point.
 // Also: the checkpoint written on SIGINT (the cancel flag) restarts just as well, from the scene
-// stored in the file.
+// stored in the file; and the same for a float run (its state is written in double and converted
+// back exactly), whose precision a restart keeps.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
+#include <tuple>
 #include <filesystem>
 #include <fstream>
 
@@ -82,11 +85,13 @@ std::string writeScene(const std::string& name, const std::string& extra) {
   return p.string();
 }
 
-RunSummary run(const std::string& scene, const std::string& out, const std::string& restart = "") {
+RunSummary run(const std::string& scene, const std::string& out, const std::string& restart = "",
+               const std::string& precision = "") {
   RunOptions o;
   o.scene = scene;
   o.out = (dir() / out).string();
   o.restart = restart.empty() ? "" : (dir() / restart).string();
+  o.precision = precision;
   o.quiet = true;
   return runScene(o);
 }
@@ -169,6 +174,98 @@ TEST(Restart, ContinuedRunIsBitwiseTheUninterruptedOne) {
   test::H5File ha((dir() / "a.h5").string()), hc((dir() / "c.h5").string());
   EXPECT_EQ(ha.snapshots(), hc.snapshots());
   EXPECT_EQ(ha.read(ha.lastSnapshot() + "/particles/position"), hc.read(hc.lastSnapshot() + "/particles/position"));
+}
+
+// Every real of a checkpoint is a float widened to double (the state of a float run).
+bool allFloats(const Checkpoint& c) {
+  const auto ok = [](double v) { return double(float(v)) == v; };
+  const auto okv = [&](const std::vector<Vec3d>& v) {
+    return std::all_of(v.begin(), v.end(), [&](const Vec3d& x) { return ok(x.x) && ok(x.y) && ok(x.z); });
+  };
+  const auto oks = [&](const std::vector<double>& v) { return std::all_of(v.begin(), v.end(), ok); };
+  const auto& p = c.state.particles;
+  const auto& b = c.state.bonds;
+  return okv(p.position) && okv(p.velocity) && okv(p.angularVelocity) && okv(p.force) && okv(p.torque) &&
+         oks(p.radius) && oks(p.mass) && oks(p.inertia) && oks(b.radius) && oks(b.restLength) && okv(b.axis) &&
+         okv(b.shearForce) && okv(b.bendingMoment) && oks(b.torsionMoment) && okv(c.state.contacts.shear) &&
+         okv(c.state.wallShear);
+}
+
+TEST(Restart, FloatContinuedRunIsBitwiseTheUninterruptedOne) {
+  const std::string full = writeScene("ffull.toml", "");
+  const std::string half = writeScene("fhalf.toml", "[stop]\nmax_steps = 250\n");
+  const RunSummary a = run(full, "fa.h5", "", "float");
+  const RunSummary b = run(half, "fb.h5", "", "float");
+  ASSERT_EQ(a.precision, "float");
+  ASSERT_EQ(a.stopReason, "end_time");
+  ASSERT_EQ(b.totalSteps, 250u);
+  ASSERT_GT(a.brokenBonds, 0u);
+  ASSERT_LT(a.brokenBonds, a.bonds);
+  const Checkpoint mid = readCheckpoint((dir() / "fb.h5").string());
+  EXPECT_EQ(mid.precision, "float");
+  EXPECT_TRUE(allFloats(mid)) << "the checkpoint of a float run holds values that are not floats";
+  std::size_t touching = 0, onWall = 0;
+  for (const Vec3d& s : mid.state.contacts.shear) touching += !(s == Vec3d{});
+  for (const Vec3d& s : mid.state.wallShear) onWall += !(s == Vec3d{});
+  ASSERT_GT(touching, 0u);
+  ASSERT_GT(onWall, 0u);
+  // Without --precision the restart takes the checkpoint's (float).
+  const RunSummary c = run(full, "fc.h5", "fb.h5");
+  EXPECT_EQ(c.precision, "float");
+  EXPECT_EQ(c.steps, a.totalSteps - 250);
+  expectSameState("fa.h5", "fc.h5");
+  test::H5File ha((dir() / "fa.h5").string()), hc((dir() / "fc.h5").string());
+  EXPECT_EQ(hc.stringAttr("/", "precision"), "float");
+  EXPECT_EQ(ha.snapshots(), hc.snapshots());
+  EXPECT_EQ(ha.read(ha.lastSnapshot() + "/particles/position"), hc.read(hc.lastSnapshot() + "/particles/position"));
+  // Giving it explicitly is the same run.
+  run(full, "fd.h5", "fb.h5", "float");
+  expectSameState("fa.h5", "fd.h5");
+  // The float run is not the double one (so the checks above compared float runs).
+  run(full, "fdouble.h5");
+  const Checkpoint x = readCheckpoint((dir() / "fa.h5").string()), y = readCheckpoint((dir() / "fdouble.h5").string());
+  EXPECT_EQ(y.precision, "double");
+  EXPECT_FALSE(sameBytes(x.state.particles.position, y.state.particles.position));
+  EXPECT_FALSE(allFloats(y));
+}
+
+TEST(Restart, PrecisionOtherThanTheCheckpointsIsInputError) {
+  const std::string half = writeScene("phalf.toml", "[stop]\nmax_steps = 20\n");
+  const std::string full = writeScene("pfull.toml", "");
+  run(half, "pf.h5", "", "float");
+  run(half, "pd.h5", "", "double");
+  for (const auto& [from, precision, other] : {std::tuple{"pf.h5", "double", "float"}, std::tuple{"pd.h5", "float", "double"}}) {
+    try {
+      run(full, "px.h5", from, precision);
+      ADD_FAILURE() << "--precision " << precision << " continued a " << other << " run";
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(std::string("--precision ") + precision), std::string::npos) << m;
+      EXPECT_NE(m.find(std::string("ran in precision ") + other), std::string::npos) << m;
+    }
+  }
+  EXPECT_FALSE(fs::exists(dir() / "px.h5"));
+  EXPECT_THROW(run(full, "px.h5", "", "half"), InputError);
+  // A results file of before float runs (no root precision, /checkpoint precision = "float64") is a
+  // double run's.
+  fs::copy_file(dir() / "pd.h5", dir() / "legacy.h5", fs::copy_options::overwrite_existing);
+  {
+    const hid_t f = H5Fopen((dir() / "legacy.h5").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    ASSERT_GE(H5Adelete(f, "precision"), 0);
+    const hid_t c = H5Gopen2(f, "checkpoint", H5P_DEFAULT);
+    ASSERT_GE(H5Adelete(c, "precision"), 0);
+    const hid_t t = H5Tcopy(H5T_C_S1), sp = H5Screate(H5S_SCALAR);
+    H5Tset_size(t, H5T_VARIABLE);
+    const hid_t a = H5Acreate2(c, "precision", t, sp, H5P_DEFAULT, H5P_DEFAULT);
+    const char* v = "float64";
+    ASSERT_GE(H5Awrite(a, t, &v), 0);
+    H5Aclose(a), H5Sclose(sp), H5Tclose(t), H5Gclose(c), H5Fclose(f);
+  }
+  EXPECT_EQ(readCheckpoint((dir() / "legacy.h5").string()).precision, "double");
+  EXPECT_THROW(run(full, "px.h5", "legacy.h5", "float"), InputError);
+  EXPECT_EQ(run(full, "pe.h5", "legacy.h5").precision, "double");
+  EXPECT_FALSE(fs::exists(dir() / "px.h5"));
 }
 
 TEST(Restart, InterruptedRunLeavesARestartableFile) {

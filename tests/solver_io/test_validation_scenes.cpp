@@ -49,14 +49,19 @@ fs::path outDir() {
   return d;
 }
 
-// Runs a validation scene quietly; returns the results file.
-std::string runValidation(const std::string& name) {
+// Runs a validation scene quietly in the given precision ("" = the default, double); returns the
+// results file.
+std::string runValidation(const std::string& name, const std::string& precision = "") {
   RunOptions o;
   o.scene = scene(name);
-  o.out = (outDir() / (name + ".h5")).string();
+  o.out = (outDir() / (name + (precision.empty() ? "" : "-" + precision) + ".h5")).string();
   o.quiet = true;
+  o.precision = precision;
   const RunSummary s = runScene(o);
   EXPECT_NE(s.stopReason, "interrupted");
+  EXPECT_EQ(s.precision, precision.empty() ? "double" : precision);
+  test::H5File h(o.out);
+  EXPECT_EQ(h.stringAttr("/", "precision"), s.precision);
   return o.out;
 }
 
@@ -85,8 +90,11 @@ Contact contactInterval(const std::vector<double>& t, const std::vector<double>&
   return c;
 }
 
-void checkHertzPair(const std::string& name, double restitution) {
-  const std::string f = runValidation(name);
+struct HertzResult {
+  double rebound, duration, peak;
+};
+HertzResult checkHertzPair(const std::string& name, double restitution, const std::string& precision = "") {
+  const std::string f = runValidation(name, precision);
   test::H5File h(f);
   const auto t = h.read("/history/time"), ec = h.read("/history/contact_energy"), fmax = h.read("/history/max_particle_force");
   const std::string last = h.lastSnapshot();
@@ -95,10 +103,10 @@ void checkHertzPair(const std::string& name, double restitution) {
   const double ms = kMass / 2, rs = kR / 2;
   EXPECT_NEAR(rebound / restitution, 1.0, 0.01) << name;
   const Contact c = contactInterval(t, ec, rs, v0, rebound * v0);
-  ASSERT_GT(c.duration, 0) << name << ": no complete contact in the history";
+  EXPECT_GT(c.duration, 0) << name << ": no complete contact in the history";
   const double peak = *std::max_element(fmax.begin(), fmax.end());
-  std::printf("%s: rebound ratio %.6f (e = %.2f, error %.2e), duration %.5e s, peak force %.5e N\n", name.c_str(),
-              rebound, restitution, rebound / restitution - 1, c.duration, peak);
+  std::printf("%s %s: rebound ratio %.6f (e = %.2f, error %.2e), duration %.5e s, peak force %.5e N\n",
+              name.c_str(), precision.c_str(), rebound, restitution, rebound / restitution - 1, c.duration, peak);
   if (restitution == 1.0) {
     const double tc = tcHertz(ms, rs, v0), fp = peakHertz(ms, rs, v0);
     std::printf("  elastic: duration / t_c = %.6f, peak / analytic = %.6f\n", c.duration / tc, peak / fp);
@@ -111,10 +119,39 @@ void checkHertzPair(const std::string& name, double restitution) {
   }
   EXPECT_EQ(h.stringAttr("/", "stop_reason"), "end_time");
   EXPECT_EQ(h.attr("/", "complete"), 1.0);
+  return {rebound, c.duration, peak};
+}
+
+// True when every particle position of every snapshot is a float widened to double: the state the
+// file was written from was float (a double run's positions are not, after a few steps).
+bool positionsAreFloats(const std::string& file) {
+  test::H5File h(file);
+  for (std::size_t k = 0; k < h.snapshots(); ++k)
+    for (double x : h.read(h.snapshot(k) + "/particles/position"))
+      if (double(float(x)) != x) return false;
+  return true;
 }
 
 TEST(ValidationScenes, HertzImpactElastic) { checkHertzPair("hertz-impact", 1.0); }
 TEST(ValidationScenes, HertzImpactRestitutionHalf) { checkHertzPair("hertz-impact-e05", 0.5); }
+// Precision float (bpm-run --precision float). Against the analytic values the tolerances are the
+// double test's (1 %: the 2.87 of t_c and the sampling); float adds rounding well inside them: the
+// position quantum at |x| = 130 um is 2^-36 m = 1.5e-11 m, 2.4e-5 of the 0.6 um peak overlap, and
+// each step's drift of 0.45 nm rounds by up to half a quantum; a random walk over the ~2000 contact
+// steps is ~20 quanta, 5e-4 of the overlap. So against the double run the float run must agree to
+// 2e-3 in duration and 1e-3 in rebound ratio and peak force (measured: 6.4e-4, 4.6e-5, 4.8e-5) —
+// far tighter than the analytic tolerance, so a float-only error cannot hide in it.
+TEST(ValidationScenes, HertzImpactElasticFloat) {
+  const HertzResult f = checkHertzPair("hertz-impact", 1.0, "float");
+  const HertzResult d = checkHertzPair("hertz-impact", 1.0);
+  std::printf("hertz-impact float vs double: rebound %.2e, duration %.2e, peak %.2e\n", f.rebound / d.rebound - 1,
+              f.duration / d.duration - 1, f.peak / d.peak - 1);
+  EXPECT_NEAR(f.rebound / d.rebound, 1.0, 1e-3);
+  EXPECT_NEAR(f.duration / d.duration, 1.0, 2e-3);
+  EXPECT_NEAR(f.peak / d.peak, 1.0, 1e-3);
+  EXPECT_TRUE(positionsAreFloats((outDir() / "hertz-impact-float.h5").string())) << "the float run did not run in float";
+  EXPECT_FALSE(positionsAreFloats((outDir() / "hertz-impact.h5").string()));
+}
 
 TEST(ValidationScenes, WallImpactReboundIsRestitution) {
   const std::string f = runValidation("wall-impact");
@@ -141,38 +178,50 @@ struct Ends {
   std::vector<double> x, f, m;
   double time;
 };
-Ends finalEnds(const std::string& name) {
-  test::H5File h(runValidation(name));
+Ends finalEnds(const std::string& name, const std::string& precision = "") {
+  test::H5File h(runValidation(name, precision));
   const std::string s = h.lastSnapshot();
   return {h.read(s + "/particles/position"), h.read(s + "/particles/force"), h.read(s + "/particles/torque"),
           h.attr(s, "time")};
 }
 
+// Stiffness of one bond mode from the final snapshot of its scene, and the analytic value.
+struct Stiffness {
+  double k, ref;
+};
+Stiffness bondStiffness(const std::string& mode, const std::string& precision = "") {
+  const Ends e = finalEnds("bond-modes-" + mode, precision);
+  Stiffness s{};
+  if (mode == "tension") s = {-e.f[3] / (e.x[3] - kL), kE * kA / kL};
+  else if (mode == "shear") s = {-e.f[4] / e.x[4], kG * kA / kL};
+  else if (mode == "torsion") s = {-e.m[3] / (4.0 * e.time), kG * kJ / kL};  // relative spin 4 rad/s
+  else s = {-e.m[5] / (4.0 * e.time), kE * kI / kL};
+  std::printf("%-7s %-6s k = %.6e, analytic %.6e, error %.2e\n", mode.c_str(), precision.c_str(), s.k, s.ref,
+              s.k / s.ref - 1);
+  return s;
+}
+const char* const kModes[] = {"tension", "shear", "torsion", "bending"};
+
 TEST(ValidationScenes, BondStiffnesses) {
-  {
-    const Ends e = finalEnds("bond-modes-tension");
-    const double k = -e.f[3] / (e.x[3] - kL), ref = kE * kA / kL;
-    std::printf("tension  k = %.6e N/m, EA/L = %.6e, error %.2e\n", k, ref, k / ref - 1);
-    EXPECT_NEAR(k / ref, 1.0, 0.005);
+  for (const char* mode : kModes) {
+    const Stiffness s = bondStiffness(mode);
+    EXPECT_NEAR(s.k / s.ref, 1.0, 0.005) << mode;
   }
-  {
-    const Ends e = finalEnds("bond-modes-shear");
-    const double k = -e.f[4] / e.x[4], ref = kG * kA / kL;
-    std::printf("shear    k = %.6e N/m, GA/L = %.6e, error %.2e\n", k, ref, k / ref - 1);
-    EXPECT_NEAR(k / ref, 1.0, 0.005);
+}
+
+// Precision float: the double test's 0.5 % against the analytic stiffness. Float's share: the
+// imposed 1e-8 m is 340 position quanta (2^-35 m at 260 um), so the bond length rounds to <= 1.5e-3
+// of the displacement in tension; shear displaces from 0 (fine quanta), and torsion and bending
+// accumulate 100 increments of relative rounding 6e-8. Against the double run: 2e-3 (measured:
+// tension 8.1e-5, the others <= 2.5e-6).
+TEST(ValidationScenes, BondStiffnessesFloat) {
+  for (const char* mode : kModes) {
+    const Stiffness f = bondStiffness(mode, "float"), d = bondStiffness(mode);
+    EXPECT_NEAR(f.k / f.ref, 1.0, 0.005) << mode;
+    EXPECT_NEAR(f.k / d.k, 1.0, 2e-3) << mode;
+    EXPECT_NE(f.k, d.k) << mode << ": the float run gave the double run's stiffness to the last bit";
   }
-  {
-    const Ends e = finalEnds("bond-modes-torsion");
-    const double k = -e.m[3] / (4.0 * e.time), ref = kG * kJ / kL;  // relative spin 4 rad/s
-    std::printf("torsion  k = %.6e N m/rad, GJ/L = %.6e, error %.2e\n", k, ref, k / ref - 1);
-    EXPECT_NEAR(k / ref, 1.0, 0.005);
-  }
-  {
-    const Ends e = finalEnds("bond-modes-bending");
-    const double k = -e.m[5] / (4.0 * e.time), ref = kE * kI / kL;
-    std::printf("bending  k = %.6e N m/rad, EI/L = %.6e, error %.2e\n", k, ref, k / ref - 1);
-    EXPECT_NEAR(k / ref, 1.0, 0.005);
-  }
+  EXPECT_TRUE(positionsAreFloats((outDir() / "bond-modes-tension-float.h5").string()));
 }
 
 TEST(ValidationScenes, BondBreakLoadsAreEq5) {
