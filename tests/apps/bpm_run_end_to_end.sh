@@ -52,10 +52,13 @@ if [ $rc -ne 0 ]; then
   check "[ $rc -eq 2 ]" "--backend cuda exit $rc"
   check "grep -q -e 'no CUDA backend' -e 'no usable CUDA device' '$dir/err_g.txt'" "--backend cuda message: $(cat "$dir/err_g.txt")"
 else
-  # on a GPU machine: the CUDA run's history agrees with the CPU run's (double, same operations:
-  # relative 1e-9 of each column's scale)
+  # on a GPU machine: the CUDA run's history agrees with the CPU run's, in double and in float
+  # (same operations in the same order: relative 1e-9 of each column's scale)
   "$bin" -q --scene "$scenes/bond-modes-tension.toml" --out "$dir/c.h5" > /dev/null 2>&1
-  python3 - "$dir/c.history.csv" "$dir/g.history.csv" << 'PY' || fail=1
+  "$bin" -q --scene "$scenes/bond-modes-tension.toml" --precision float --out "$dir/cf.h5" > /dev/null 2>&1
+  "$bin" -q --backend cuda --precision float --scene "$scenes/bond-modes-tension.toml" --out "$dir/gf.h5" \
+    > /dev/null 2> "$dir/err_gf.txt" || { echo "FAIL: cuda float run: $(cat "$dir/err_gf.txt")"; fail=1; }
+  cat > "$dir/compare.py" << 'PY'
 import csv, math, sys
 a, b = (list(csv.DictReader(open(f))) for f in sys.argv[1:3])
 assert len(a) == len(b) and a, (len(a), len(b))
@@ -66,9 +69,11 @@ for key in a[0]:
     xs, ys = zip(*[(x, y) for x, y in zip(xs, ys) if math.isfinite(x)]) if any(map(math.isfinite, xs)) else ((0.0,), (0.0,))
     scale = max(abs(x) for x in xs) or 1.0
     worst = max(worst, max(abs(x - y) for x, y in zip(xs, ys)) / scale)
-print(f"cuda vs cpu history: worst column deviation {worst:.3g} of its scale")
+print(f"cuda vs cpu history ({sys.argv[3]}): worst column deviation {worst:.3g} of its scale")
 assert worst < 1e-9, worst
 PY
+  python3 "$dir/compare.py" "$dir/c.history.csv" "$dir/g.history.csv" double || fail=1
+  python3 "$dir/compare.py" "$dir/cf.history.csv" "$dir/gf.history.csv" float || fail=1
 fi
 [ $fail -eq 0 ] && echo "bpm-run end to end: outputs, summary, progress, SIGINT + restart (identical history) all pass"
 exit $fail
