@@ -191,20 +191,29 @@ inline bool bondExtent(const LatticeBond& b, double lo[3], double hi[3], double*
   return true;
 }
 
-// Calls f(j, k, i0, i1) for every maximal row run [i0, i1) of voxels of the bond inside `clip`.
-// A row may hold up to three runs (the cylinder's interval minus the two sphere intervals).
-// Per row the candidate interval comes from the slab (Eqs. 7-8 narrowed to the part outside the
-// spheres, see bondExtent) and the line/cylinder intersection (Eq. 9); each candidate is then tested
-// with the expressions of inBond, with the row's invariant terms hoisted. The reference form of
-// forEachBondRun below (O(voxels) per bond); tests compare the two.
-template <class F>
-void forEachBondRunScan(const VoxelBox& clip, const LatticeBond& b, F&& f) {
-  using namespace voxdetail;
+namespace voxdetail {
+
+// Per bond, the terms every row shares.
+struct BondFrame {
+  double ex, ee, rbee;
+};
+// One row (j, k) of a bond: its candidate window [i0, i1) and the row's terms of Eqs. 7-11.
+struct BondRow {
+  int j, k, i0, i1;
+  double g1, q1, q2;  // d·e without the x term; |d|^2 - dx^2 for the two centres
+};
+
+// Calls g(frame, row) for every row of `clip` whose candidate window may hold voxels of the bond.
+// Per row the window comes from the slab (Eqs. 7-8 narrowed to the part outside the spheres, see
+// bondExtent) and the line/cylinder intersection (Eq. 9), widened by one voxel on each side
+// (rounding moves these bounds by < 1e-3 voxel), so that exact tests inside it find every voxel.
+template <class G>
+void forEachBondRow(const VoxelBox& clip, const LatticeBond& b, G&& g) {
   double lo[3], hi[3], sLo, sHi;
   if (!bondExtent(b, lo, hi, &sLo, &sHi)) return;
   const double ex = b.c2[0] - b.c1[0], ey = b.c2[1] - b.c1[1], ez = b.c2[2] - b.c1[2];
-  const double ee = ex * ex + ey * ey + ez * ez;
-  const double rbee = b.rbsq * ee;
+  const double ee = ex * ex + ey * ey + ez * ez, rbee = b.rbsq * ee;
+  const BondFrame frame{ex, ee, rbee};
   const double A = ey * ey + ez * ez;  // coefficient of tau^2 in ||d(tau) x e||^2 along a row
   const double invEx = ex != 0.0 ? 1.0 / ex : 0.0, invA = A > 0.0 ? 1.0 / A : 0.0;
   const int k0 = clampIndex(lo[2], clip.lo[2], clip.hi[2]), k1 = clampIndex(hi[2] + 1, clip.lo[2], clip.hi[2]);
@@ -214,7 +223,7 @@ void forEachBondRunScan(const VoxelBox& clip, const LatticeBond& b, F&& f) {
     const double dz = k - b.c1[2], dz2 = k - b.c2[2];
     for (int j = j0; j < j1; ++j) {
       const double dy = j - b.c1[1], dy2 = j - b.c2[1];
-      const double g1 = dy * ey + dz * ez;  // d·e without the x term
+      const double g1 = dy * ey + dz * ez;
       // Row: d(tau) = (tau, dy, dz), tau = i - c1x. Slab: sLo <= tau*ex + g1 <= sHi.
       double tl = -inf, th = inf;
       if (ex != 0.0) {
@@ -238,32 +247,44 @@ void forEachBondRunScan(const VoxelBox& clip, const LatticeBond& b, F&& f) {
       } else if (C > 1e-10 * (q1 * ee + rbee) + 1e-300) {
         continue;  // bond along x: the row is entirely outside the cylinder
       }
-      // Rounding moves these bounds by < 1e-3 voxel; a gap of up to one voxel is still searched.
       if (!(tl <= th + 1.0)) continue;
-      // widen by one voxel, then every candidate is tested exactly
       const int i0 = clampIndex(std::floor(b.c1[0] + tl) - 1, clip.lo[0], clip.hi[0]);
       const int i1 = clampIndex(std::ceil(b.c1[0] + th) + 2, clip.lo[0], clip.hi[0]);
-      const double q2 = dy2 * dy2 + dz2 * dz2;
-      int run = -1;
-      for (int i = i0; i < i1; ++i) {
-        const double dx = i - b.c1[0], dx2 = i - b.c2[0];
-        const double de = dx * ex + g1, n1 = dx * dx + q1, n2 = dx2 * dx2 + q2;
-        const bool in = (de >= 0.0) & (de <= ee) & (n1 * ee - de * de <= rbee) & (n1 > b.r1sq) & (n2 > b.r2sq);
-        if (in) {
-          if (run < 0) run = i;
-        } else if (run >= 0) {
-          f(j, k, run, i);
-          run = -1;
-        }
-      }
-      if (run >= 0) f(j, k, run, i1);
+      g(frame, BondRow{j, k, i0, i1, g1, q1, dy2 * dy2 + dz2 * dz2});
     }
   }
 }
 
-// Row runs of a bond's voxels in O(1) predicate tests per row (the one the library uses):
-// the same candidate window as forEachBondRunScan, but only the run ends are searched. Along a
-// row, Eqs. 7 and 8 are linear and Eq. 9 is a convex quadratic in x, so together they accept one
+}  // namespace voxdetail
+
+// Calls f(j, k, i0, i1) for every maximal row run [i0, i1) of voxels of the bond inside `clip`.
+// A row may hold up to three runs (the cylinder's interval minus the two sphere intervals).
+// Reference form: every candidate voxel of the row window (voxdetail::forEachBondRow) is tested
+// with the expressions of inBond; O(voxels) per bond. The library uses forEachBondRun below;
+// tests compare the two.
+template <class F>
+void forEachBondRunScan(const VoxelBox& clip, const LatticeBond& b, F&& f) {
+  voxdetail::forEachBondRow(clip, b, [&](const voxdetail::BondFrame& fr, const voxdetail::BondRow& r) {
+    int run = -1;
+    for (int i = r.i0; i < r.i1; ++i) {
+      const double dx = i - b.c1[0], dx2 = i - b.c2[0];
+      const double de = dx * fr.ex + r.g1, n1 = dx * dx + r.q1, n2 = dx2 * dx2 + r.q2;
+      const bool in =
+          (de >= 0.0) & (de <= fr.ee) & (n1 * fr.ee - de * de <= fr.rbee) & (n1 > b.r1sq) & (n2 > b.r2sq);
+      if (in) {
+        if (run < 0) run = i;
+      } else if (run >= 0) {
+        f(r.j, r.k, run, i);
+        run = -1;
+      }
+    }
+    if (run >= 0) f(r.j, r.k, run, r.i1);
+  });
+}
+
+// Row runs of a bond's voxels in O(1) predicate tests per row (the one the library uses): the
+// same candidate window as forEachBondRunScan, but only the run ends are searched. Along a row,
+// Eqs. 7 and 8 are linear and Eq. 9 is a convex quadratic in x, so together they accept one
 // interval, found by testing inwards from the window's ends; Eqs. 10 and 11 remove the two sphere
 // intervals, whose ends are exact integer half-widths (voxdetail::maxHalfWidth). All terms are the
 // same exact expressions as inBond's, so the runs equal forEachBondRunScan's run for run
@@ -272,81 +293,42 @@ void forEachBondRunScan(const VoxelBox& clip, const LatticeBond& b, F&& f) {
 template <class F>
 void forEachBondRun(const VoxelBox& clip, const LatticeBond& b, F&& f) {
   using namespace voxdetail;
-  double lo[3], hi[3], sLo, sHi;
-  if (!bondExtent(b, lo, hi, &sLo, &sHi)) return;
-  const double ex = b.c2[0] - b.c1[0], ey = b.c2[1] - b.c1[1], ez = b.c2[2] - b.c1[2];
-  const double ee = ex * ex + ey * ey + ez * ez;
-  const double rbee = b.rbsq * ee;
-  const double A = ey * ey + ez * ez;
-  const double invEx = ex != 0.0 ? 1.0 / ex : 0.0, invA = A > 0.0 ? 1.0 / A : 0.0;
-  const int k0 = clampIndex(lo[2], clip.lo[2], clip.hi[2]), k1 = clampIndex(hi[2] + 1, clip.lo[2], clip.hi[2]);
-  const int j0 = clampIndex(lo[1], clip.lo[1], clip.hi[1]), j1 = clampIndex(hi[1] + 1, clip.lo[1], clip.hi[1]);
-  const double inf = std::numeric_limits<double>::infinity();
   const double bigCap = 1e15;
-  for (int k = k0; k < k1; ++k) {
-    const double dz = k - b.c1[2], dz2 = k - b.c2[2];
-    for (int j = j0; j < j1; ++j) {
-      const double dy = j - b.c1[1], dy2 = j - b.c2[1];
-      const double g1 = dy * ey + dz * ez;
-      // candidate window: exactly as forEachBondRunScan
-      double tl = -inf, th = inf;
-      if (ex != 0.0) {
-        const double a1 = (sLo - g1) * invEx, a2 = (sHi - g1) * invEx;
-        tl = std::min(a1, a2);
-        th = std::max(a1, a2);
-      } else if (g1 < sLo || g1 > sHi) {
-        continue;
+  forEachBondRow(clip, b, [&](const BondFrame& fr, const BondRow& r) {
+    const int j = r.j, k = r.k, i0 = r.i0, i1 = r.i1;
+    const double ex = fr.ex, ee = fr.ee, rbee = fr.rbee, g1 = r.g1, q1 = r.q1, q2 = r.q2;
+    // Eqs. 7-9 accept an interval of the window: search its ends
+    auto cyl = [&](int i) {
+      const double dx = i - b.c1[0];
+      const double de = dx * ex + g1, n1 = dx * dx + q1;
+      return (de >= 0.0) & (de <= ee) & (n1 * ee - de * de <= rbee);
+    };
+    int a = i0;
+    while (a < i1 && !cyl(a)) ++a;
+    if (a >= i1) return;
+    int z = i1 - 1;
+    while (z > a && !cyl(z)) --z;
+    // Eqs. 10-11: remove the sphere intervals [c - h, c + h] (|dx| <= h  <=>  n <= r^2)
+    const double h1 = maxHalfWidth(q1, b.r1sq, bigCap), h2 = maxHalfWidth(q2, b.r2sq, bigCap);
+    double s[2][2];
+    int ns = 0;
+    if (h1 >= 0) s[ns][0] = b.c1[0] - h1, s[ns][1] = b.c1[0] + h1, ++ns;
+    if (h2 >= 0) s[ns][0] = b.c2[0] - h2, s[ns][1] = b.c2[0] + h2, ++ns;
+    if (ns == 2) {
+      if (s[1][0] < s[0][0]) std::swap(s[0], s[1]);
+      if (s[1][0] <= s[0][1] + 1) {  // overlapping or touching: one excluded interval
+        s[0][1] = std::max(s[0][1], s[1][1]);
+        ns = 1;
       }
-      const double q1 = dy * dy + dz * dz;
-      const double B = -ex * g1;
-      const double C = q1 * ee - g1 * g1 - rbee;
-      const double tol = 1e-10 * (B * B + A * (q1 * ee + g1 * g1 + rbee)) + 1e-300;
-      if (A > 0.0) {
-        const double disc = B * B - A * C;
-        if (disc < -tol) continue;
-        const double sq = std::sqrt(std::max(disc, 0.0));
-        tl = std::max(tl, (-B - sq) * invA);
-        th = std::min(th, (-B + sq) * invA);
-      } else if (C > 1e-10 * (q1 * ee + rbee) + 1e-300) {
-        continue;
-      }
-      if (!(tl <= th + 1.0)) continue;
-      const int i0 = clampIndex(std::floor(b.c1[0] + tl) - 1, clip.lo[0], clip.hi[0]);
-      const int i1 = clampIndex(std::ceil(b.c1[0] + th) + 2, clip.lo[0], clip.hi[0]);
-      // Eqs. 7-9 accept an interval of the window: search its ends
-      auto cyl = [&](int i) {
-        const double dx = i - b.c1[0];
-        const double de = dx * ex + g1, n1 = dx * dx + q1;
-        return (de >= 0.0) & (de <= ee) & (n1 * ee - de * de <= rbee);
-      };
-      int a = i0;
-      while (a < i1 && !cyl(a)) ++a;
-      if (a >= i1) continue;
-      int z = i1 - 1;
-      while (z > a && !cyl(z)) --z;
-      // Eqs. 10-11: remove the sphere intervals [c - h, c + h] (|dx| <= h  <=>  n <= r^2)
-      const double q2 = dy2 * dy2 + dz2 * dz2;
-      const double h1 = maxHalfWidth(q1, b.r1sq, bigCap), h2 = maxHalfWidth(q2, b.r2sq, bigCap);
-      double s[2][2];
-      int ns = 0;
-      if (h1 >= 0) s[ns][0] = b.c1[0] - h1, s[ns][1] = b.c1[0] + h1, ++ns;
-      if (h2 >= 0) s[ns][0] = b.c2[0] - h2, s[ns][1] = b.c2[0] + h2, ++ns;
-      if (ns == 2) {
-        if (s[1][0] < s[0][0]) std::swap(s[0], s[1]);
-        if (s[1][0] <= s[0][1] + 1) {  // overlapping or touching: one excluded interval
-          s[0][1] = std::max(s[0][1], s[1][1]);
-          ns = 1;
-        }
-      }
-      double from = a;
-      for (int q = 0; q < ns && from <= z; ++q) {
-        if (s[q][1] < from) continue;
-        if (s[q][0] > from) f(j, k, int(from), int(std::min(s[q][0] - 1, double(z))) + 1);
-        from = std::max(from, s[q][1] + 1);
-      }
-      if (from <= z) f(j, k, int(from), z + 1);
     }
-  }
+    double from = a;
+    for (int q = 0; q < ns && from <= z; ++q) {
+      if (s[q][1] < from) continue;
+      if (s[q][0] > from) f(j, k, int(from), int(std::min(s[q][0] - 1, double(z))) + 1);
+      from = std::max(from, s[q][1] + 1);
+    }
+    if (from <= z) f(j, k, int(from), z + 1);
+  });
 }
 
 // Per-voxel forms in metric input (centres and radii in metres). f(i, j, k) for each voxel of the

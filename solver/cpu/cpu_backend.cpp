@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include "solver/backend_setup.h"
 #include "solver/models/breakage.h"
 #include "solver/models/integrate.h"
 
@@ -64,30 +65,16 @@ CpuBackend<T>::CpuBackend(State<T>& state, const ModelTables<T>& tables, const S
       gravity_(vec3Cast<T>(scene.gravity)),
       domain_(scene.domain),
       contacts_(scene.contacts.enabled) {
-  const ParticleArrays<T>& p = s_.particles;
-  const std::size_t n = p.size();
-  double meanRadius = 0;
-  for (std::size_t k = 0; k < n; ++k) meanRadius += p.radius[k];
-  meanRadius = n ? meanRadius / n : 0;
-  skin_ = T(scene.contacts.skin > 0 ? scene.contacts.skin : 0.1 * meanRadius);
+  const std::size_t n = s_.particles.size();
+  skin_ = verletSkin(s_, scene);
   for (const WallSpec& w : scene.walls) {
     wallPoint0_.push_back(w.point);
     wallVelocity_.push_back(w.velocity);
   }
-
   const BondArrays<T>& b = s_.bonds;
-  bondStart_.assign(n + 1, 0);
-  for (const ParticlePair& q : b.pair) {
-    ++bondStart_[q.i + 1];
-    ++bondStart_[q.j + 1];
-  }
-  for (std::size_t k = 0; k < n; ++k) bondStart_[k + 1] += bondStart_[k];
-  bondEntry_.resize(bondStart_[n]);
-  std::vector<std::uint32_t> fill(bondStart_.begin(), bondStart_.end() - 1);
-  for (std::size_t k = 0; k < b.size(); ++k) {
-    bondEntry_[fill[b.pair[k].i]++] = static_cast<std::uint32_t>(2 * k);
-    bondEntry_[fill[b.pair[k].j]++] = static_cast<std::uint32_t>(2 * k + 1);
-  }
+  BondIncidence csr = bondIncidence(b.pair, n);
+  bondStart_ = std::move(csr.start);
+  bondEntry_ = std::move(csr.entry);
   bondForce_.resize(b.size());
   bondTorqueI_.resize(b.size());
   bondTorqueJ_.resize(b.size());

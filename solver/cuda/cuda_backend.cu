@@ -17,6 +17,7 @@
 #include "solver/cuda/device_array.cuh"
 #include "solver/cuda/kernels.cuh"
 #include "solver/cuda/neighbor.cuh"
+#include "solver/backend_setup.h"
 #include "solver/params.h"
 
 namespace pbpm {
@@ -163,28 +164,15 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   const ParticleArrays<T>& p = s_.particles;
   const std::size_t n = p.size();
   if (n >= 0xffffffffu || s_.bonds.size() >= 0x7fffffffu) throw std::runtime_error("CUDA backend: too many elements");
-  // The CPU backend's skin rule, expression for expression.
-  double meanRadius = 0;
-  for (std::size_t k = 0; k < n; ++k) meanRadius += p.radius[k];
-  meanRadius = n ? meanRadius / n : 0;
-  skin_ = T(scene.contacts.skin > 0 ? scene.contacts.skin : 0.1 * meanRadius);
+  skin_ = verletSkin(s_, scene);  // the CPU backend's rule (solver/backend_setup.h)
   for (const WallSpec& w : scene.walls) {
     wallPoint0_.push_back(w.point);
     wallVelocity_.push_back(w.velocity);
   }
   const BondArrays<T>& b = s_.bonds;
-  bondStart_.assign(n + 1, 0);
-  for (const ParticlePair& q : b.pair) {
-    ++bondStart_[q.i + 1];
-    ++bondStart_[q.j + 1];
-  }
-  for (std::size_t k = 0; k < n; ++k) bondStart_[k + 1] += bondStart_[k];
-  bondEntry_.resize(bondStart_[n]);
-  std::vector<std::uint32_t> fill(bondStart_.begin(), bondStart_.end() - 1);
-  for (std::size_t k = 0; k < b.size(); ++k) {
-    bondEntry_[fill[b.pair[k].i]++] = static_cast<std::uint32_t>(2 * k);
-    bondEntry_[fill[b.pair[k].j]++] = static_cast<std::uint32_t>(2 * k + 1);
-  }
+  BondIncidence csr = bondIncidence(b.pair, n);  // the CPU's gather order
+  bondStart_ = std::move(csr.start);
+  bondEntry_ = std::move(csr.entry);
 
   PBPM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
   PBPM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&hostBlock_), sizeof(cuda::StepBlock)));
