@@ -251,8 +251,11 @@ TEST(ValidationScenes, BondBreakLoadsAreEq5) {
   }
 }
 
-TEST(ValidationScenes, BondedLatticeEnergyDoesNotDrift) {
-  test::H5File h(runValidation("bonded-lattice"));
+// The undamped lattice's total energy over 1e5 steps: drift (mean of the last tenth against the
+// first tenth) and largest deviation, relative to E0.
+void checkLatticeEnergy(const std::string& scene, const std::string& precision, double driftLimit,
+                        double deviationLimit) {
+  test::H5File h(runValidation(scene, precision));
   const auto e = h.read("/history/total_energy"), step = h.read("/history/step"), bond = h.read("/history/bond_energy");
   ASSERT_EQ(step.back(), 100000.0);
   const double e0 = e.front();
@@ -264,12 +267,33 @@ TEST(ValidationScenes, BondedLatticeEnergyDoesNotDrift) {
     if (step[k] > 90000) last += e[k], ++nl;
   }
   const double drift = std::fabs(last / nl - first / nf) / e0;
-  std::printf("bonded-lattice: %zu records, E0 = %.5e J, drift %.2e, max deviation %.2e, final bond energy %.2e of E0\n",
-              e.size(), e0, drift, maxDev, bond.back() / e0);
-  EXPECT_LT(drift, 1e-4);
-  EXPECT_LT(maxDev, 1e-3);
+  std::printf("%s %s: %zu records, E0 = %.5e J, drift %.2e, max deviation %.2e, final bond energy %.2e of E0\n",
+              scene.c_str(), precision.empty() ? "double" : precision.c_str(), e.size(), e0, drift, maxDev,
+              bond.back() / e0);
+  EXPECT_LT(drift, driftLimit);
+  EXPECT_LT(maxDev, deviationLimit);
   EXPECT_GT(*std::max_element(bond.begin(), bond.end()), 0.1 * e0);  // the bonds are loaded
   EXPECT_EQ(h.read("/history/broken_bonds").back(), 0.0);
+}
+
+TEST(ValidationScenes, BondedLatticeEnergyDoesNotDrift) { checkLatticeEnergy("bonded-lattice", "", 1e-4, 1e-3); }
+// Float does not meet the 1e-4 drift limit on an undamped lattice (measured): its positions resolve
+// ~1e-10 m at millimetre coordinates (ulp 6e-8 of the position), while the lattice's vibrations at
+// 1 mm/s have amplitudes of ~1.5 nm (v / omega, omega = sqrt(k / m) = 6.6e5 rad/s). There the
+// energy error reached 230 E0 over 1e5 steps; with 0.1 m/s velocities (amplitudes ~150 nm) it is
+// drift 2.4e-3, largest deviation 6.0e-3 (double: 1.5e-6, 5.4e-4). This test keeps float at least
+// that good (limits 4x above the measurement); use double for small-amplitude undamped dynamics.
+TEST(ValidationScenes, BondedLatticeFloatEnergyErrorStaysBounded) {
+  checkLatticeEnergy("bonded-lattice-fast", "float", 1e-2, 2.5e-2);
+}
+
+TEST(ValidationScenes, BondBreakLoadIsEq5InFloat) {
+  test::H5File h(runValidation("bond-modes-break-tension", "float"));
+  const auto f = h.read("/history/max_particle_force");
+  const double peak = *std::max_element(f.begin(), f.end()), ref = 30e6 * kA;
+  std::printf("tension failure (float) %.6e N, Eq. 5 %.6e N, error %.2e\n", peak, ref, peak / ref - 1);
+  EXPECT_NEAR(peak / ref, 1.0, 0.01);  // the double test's tolerance; float's share is ~1e-6 of it
+  EXPECT_EQ(h.read("/history/broken_bonds").back(), 1.0);
 }
 
 }  // namespace
