@@ -17,6 +17,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "structure/hdf5_handle.h"
 #include "structure/xdmf.h"
 
 namespace pbpm {
@@ -60,51 +61,9 @@ void checkSize(std::size_t got, std::size_t want, const std::string& where, cons
                      std::to_string(want) + " (" + expected + ")");
 }
 
-// ---------------------------------------------------------------------------------------------
-// HDF5 plumbing: RAII ids and error text. The C API is used (not the C++ one) because group and
-// file creation properties (track times off) are only reachable through it.
-
-class Hid {
-public:
-  Hid() = default;
-  Hid(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
-  Hid(Hid&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)), close_(o.close_) {}
-  Hid& operator=(Hid&& o) noexcept {
-    std::swap(id_, o.id_);
-    std::swap(close_, o.close_);
-    return *this;
-  }
-  ~Hid() {
-    if (id_ >= 0 && close_) close_(id_);
-  }
-  hid_t get() const { return id_; }
-  herr_t close() {  // explicit close to see a failed flush (disk full) as an error
-    herr_t r = id_ >= 0 && close_ ? close_(id_) : 0;
-    id_ = H5I_INVALID_HID;
-    return r;
-  }
-
-private:
-  hid_t id_ = H5I_INVALID_HID;
-  herr_t (*close_)(hid_t) = nullptr;
-};
-
-// HDF5 prints its error stack to stderr by default; the user should only see our message.
-void silenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
-
-// The innermost (most specific) message of HDF5's current error stack.
-std::string hdf5Error() {
-  std::string text;
-  H5Ewalk2(
-      H5E_DEFAULT, H5E_WALK_UPWARD,
-      [](unsigned n, const H5E_error2_t* e, void* out) -> herr_t {
-        if (n == 0 && e->desc) *static_cast<std::string*>(out) = e->desc;
-        return 0;
-      },
-      &text);
-  H5Eclear2(H5E_DEFAULT);
-  return text.empty() ? "unknown HDF5 error" : text;
-}
+using h5::Hid;
+using h5::hdf5Error;
+using h5::silenceHdf5;
 
 // Writing: an HDF5 failure is an internal/environment failure (exit code 1), not bad input.
 hid_t wcheck(hid_t r, const std::string& where, const std::string& what) {

@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "common/error.h"
+#include "structure/hdf5_handle.h"
 
 namespace pbpm {
 
@@ -71,39 +72,9 @@ namespace fs = std::filesystem;
 // ------------------------------------------------------------------------------------------------
 // HDF5 plumbing
 
-class Hid {
-public:
-  Hid() = default;
-  Hid(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
-  Hid(Hid&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)), close_(o.close_) {}
-  Hid& operator=(Hid&& o) noexcept {
-    std::swap(id_, o.id_);
-    std::swap(close_, o.close_);
-    return *this;
-  }
-  ~Hid() {
-    if (id_ >= 0 && close_) close_(id_);
-  }
-  hid_t get() const { return id_; }
-  operator hid_t() const { return id_; }
-
-private:
-  hid_t id_ = H5I_INVALID_HID;
-  herr_t (*close_)(hid_t) = nullptr;
-};
-
-std::string hdf5Error() {
-  std::string text;
-  H5Ewalk2(
-      H5E_DEFAULT, H5E_WALK_UPWARD,
-      [](unsigned n, const H5E_error2_t* e, void* out) -> herr_t {
-        if (n == 0 && e->desc) *static_cast<std::string*>(out) = e->desc;
-        return 0;
-      },
-      &text);
-  H5Eclear2(H5E_DEFAULT);
-  return text.empty() ? "unknown HDF5 error" : text;
-}
+using h5::Hid;
+using h5::hdf5Error;
+using h5::silenceHdf5;
 
 // Writing failures are internal/environment failures (exit 1).
 hid_t wcheck(hid_t r, const std::string& what) {
@@ -302,7 +273,7 @@ ResultsWriter::ResultsWriter(const std::string& path, const ResultsInfo& info, c
     : path_(path), precision_(info.precision) {
   if (precision_ != "double" && precision_ != "float")
     throw std::logic_error("ResultsWriter: precision '" + precision_ + "'; expected double or float");
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  silenceHdf5();
   Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
   H5Pset_obj_track_times(fcpl, 0);
   file_ = wcheck(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT), "create " + path);
@@ -475,7 +446,7 @@ void ResultsWriter::finish(bool complete, const std::string& stopReason) {
 // Reader
 
 Checkpoint readCheckpoint(const std::string& path) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  silenceHdf5();
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw InputError("restart file '" + path + "' does not exist (--restart)");
   if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(path + ": not an HDF5 file; expected a results.h5 of bpm-run (--restart)");
