@@ -9,6 +9,7 @@
 
 #include "solver/scene.h"
 #include "solver/state.h"
+#include "solver/vec3.h"
 
 namespace pbpm {
 
@@ -35,6 +36,18 @@ inline BondIncidence bondIncidence(const std::vector<ParticlePair>& pairs, std::
   return c;
 }
 
+// The host-side settings both backends take from the scene and the initial state.
+template <class T>
+struct HostSetup {
+  double dt;                                 // s
+  Vec3<T> gravity;                           // m/s^2
+  Box domain;
+  bool contacts;                             // particle-particle contact detection
+  T skin;                                    // Verlet skin, m (verletSkin)
+  std::vector<Vec3d> wallPoint0, wallVelocity;
+  BondIncidence bonds;                       // the gather order
+};
+
 // The Verlet skin: the scene's, or 0.1 of the mean particle radius when it gives none.
 template <class T>
 T verletSkin(const State<T>& s, const Scene& scene) {
@@ -44,6 +57,24 @@ T verletSkin(const State<T>& s, const Scene& scene) {
   for (std::size_t k = 0; k < n; ++k) meanRadius += s.particles.radius[k];
   meanRadius = n ? meanRadius / double(n) : 0.0;
   return T(0.1 * meanRadius);
+}
+
+template <class T>
+HostSetup<T> hostSetup(const State<T>& s, const Scene& scene) {
+  HostSetup<T> h{scene.timestep.dt, vec3Cast<T>(scene.gravity), scene.domain, scene.contacts.enabled,
+                 verletSkin(s, scene), {}, {}, bondIncidence(s.bonds.pair, s.particles.size())};
+  for (const WallSpec& w : scene.walls) {
+    h.wallPoint0.push_back(w.point);
+    h.wallVelocity.push_back(w.velocity);
+  }
+  return h;
+}
+
+// Walls move with constant velocity: each plane's point at the state's time.
+template <class T>
+void moveWalls(State<T>& s, const HostSetup<T>& h) {
+  for (std::size_t w = 0; w < h.wallPoint0.size(); ++w)
+    s.walls.plane[w].point = vec3Cast<T>(h.wallPoint0[w] + h.wallVelocity[w] * s.time);
 }
 
 }  // namespace pbpm

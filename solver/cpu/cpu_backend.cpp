@@ -7,7 +7,6 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
-#include "solver/backend_setup.h"
 #include "solver/models/breakage.h"
 #include "solver/models/integrate.h"
 
@@ -59,22 +58,9 @@ Acc deterministicSum(std::size_t n, F&& body) {
 
 template <class T>
 CpuBackend<T>::CpuBackend(State<T>& state, const ModelTables<T>& tables, const Scene& scene)
-    : s_(state),
-      tables_(tables),
-      dt_(scene.timestep.dt),
-      gravity_(vec3Cast<T>(scene.gravity)),
-      domain_(scene.domain),
-      contacts_(scene.contacts.enabled) {
+    : s_(state), tables_(tables), setup_(hostSetup(state, scene)) {
   const std::size_t n = s_.particles.size();
-  skin_ = verletSkin(s_, scene);
-  for (const WallSpec& w : scene.walls) {
-    wallPoint0_.push_back(w.point);
-    wallVelocity_.push_back(w.velocity);
-  }
   const BondArrays<T>& b = s_.bonds;
-  BondIncidence csr = bondIncidence(b.pair, n);
-  bondStart_ = std::move(csr.start);
-  bondEntry_ = std::move(csr.entry);
   bondForce_.resize(b.size());
   bondTorqueI_.resize(b.size());
   bondTorqueJ_.resize(b.size());
@@ -85,11 +71,11 @@ template <class T>
 void CpuBackend<T>::prime(StepStats& out) {
   out.broken.clear();
   out.removed.clear();
-  moveWalls();
-  out.neighboursRebuilt = contacts_ && rebuildRequested_;
+  moveWalls(s_, setup_);
+  out.neighboursRebuilt = setup_.contacts && rebuildRequested_;
   if (out.neighboursRebuilt) rebuildNeighbours();
   bondLoads(T(0), out);
-  if (contacts_) pairLoads(T(0));
+  if (setup_.contacts) pairLoads(T(0));
   gather(T(0), false, out);
 }
 
@@ -99,22 +85,16 @@ void CpuBackend<T>::stateChanged() {
 }
 
 template <class T>
-void CpuBackend<T>::moveWalls() {
-  for (std::size_t w = 0; w < wallPoint0_.size(); ++w)
-    s_.walls.plane[w].point = vec3Cast<T>(wallPoint0_[w] + wallVelocity_[w] * s_.time);
-}
-
-template <class T>
 void CpuBackend<T>::step(StepStats& out) {
   out.broken.clear();
   out.removed.clear();
   out.neighboursRebuilt = false;
   ParticleArrays<T>& p = s_.particles;
-  const T dt = T(dt_), half = T(0.5 * dt_);
+  const T dt = T(setup_.dt), half = T(0.5 * setup_.dt);
   const DampingParams<T> damping = tables_.damping;
-  const bool bounded = domain_.bounded();
-  const Vec3<T> lo = vec3Cast<T>(domain_.lo), hi = vec3Cast<T>(domain_.hi);
-  const bool track = contacts_ && !rebuildRequested_;
+  const bool bounded = setup_.domain.bounded();
+  const Vec3<T> lo = vec3Cast<T>(setup_.domain.lo), hi = vec3Cast<T>(setup_.domain.hi);
+  const bool track = setup_.contacts && !rebuildRequested_;
 
   struct Drift {
     double maxDisp2 = 0, maxGrowth = 0;
@@ -129,7 +109,7 @@ void CpuBackend<T>::step(StepStats& out) {
   const Drift drift = deterministicSum<Drift>(p.size(), [&](std::size_t k, Drift& d) {
     if (!(p.flags[k] & kParticleActive)) return;
     if (!(p.flags[k] & kParticlePrescribed)) {
-      p.velocity[k] = halfKick(p.velocity[k], p.force[k] + gravity_ * p.mass[k], T(1) / p.mass[k], half, damping, false);
+      p.velocity[k] = halfKick(p.velocity[k], p.force[k] + setup_.gravity * p.mass[k], T(1) / p.mass[k], half, damping, false);
       p.angularVelocity[k] = halfKick(p.angularVelocity[k], p.torque[k], T(1) / p.inertia[k], half, damping, false);
     }
     const Vec3<T> x = p.position[k] + p.velocity[k] * dt;
@@ -143,16 +123,16 @@ void CpuBackend<T>::step(StepStats& out) {
       d.maxGrowth = std::max(d.maxGrowth, double(p.radius[k] - nl_.buildRadii()[k]));
     }
   });
-  s_.time += dt_;
+  s_.time += setup_.dt;
   ++s_.step;
-  moveWalls();
+  moveWalls(s_, setup_);
   if (drift.leaving) removeLeaving(out);
-  if (contacts_ && (rebuildRequested_ || nl_.stale(T(std::sqrt(drift.maxDisp2)), T(drift.maxGrowth)))) {
+  if (setup_.contacts && (rebuildRequested_ || nl_.stale(T(std::sqrt(drift.maxDisp2)), T(drift.maxGrowth)))) {
     rebuildNeighbours();
     out.neighboursRebuilt = true;
   }
   bondLoads(dt, out);
-  if (contacts_) pairLoads(dt);
+  if (setup_.contacts) pairLoads(dt);
   gather(dt, true, out);
 }
 
@@ -166,8 +146,8 @@ void CpuBackend<T>::removeLeaving(StepStats& out) {
     out.removed.push_back({s_.step, s_.time, static_cast<std::uint32_t>(k), vec3Cast<double>(p.position[k])});
     p.flags[k] &= static_cast<std::uint8_t>(~kParticleActive);
     p.velocity[k] = p.angularVelocity[k] = p.force[k] = p.torque[k] = zero3<T>();
-    for (std::uint32_t e = bondStart_[k]; e < bondStart_[k + 1]; ++e) {
-      const std::uint32_t bond = bondEntry_[e] >> 1;
+    for (std::uint32_t e = setup_.bonds.start[k]; e < setup_.bonds.start[k + 1]; ++e) {
+      const std::uint32_t bond = setup_.bonds.entry[e] >> 1;
       if (b.status[bond] != kBondIntact) continue;
       b.status[bond] = kBondParticleRemoved;
       const Vec3d mid = vec3Cast<double>(p.position[b.pair[bond].i] + p.position[b.pair[bond].j]) * 0.5;
@@ -182,7 +162,7 @@ void CpuBackend<T>::rebuildNeighbours() {
   ParticleArrays<T>& p = s_.particles;
   std::swap(previous_.pair, s_.contacts.pair);
   std::swap(previous_.shear, s_.contacts.shear);
-  nl_.build(p.size(), p.position.data(), p.radius.data(), p.flags.data(), skin_);
+  nl_.build(p.size(), p.position.data(), p.radius.data(), p.flags.data(), setup_.skin);
   const std::size_t m = nl_.pairCount();
   s_.contacts.pair.assign(nl_.pairs().begin(), nl_.pairs().end());
   s_.contacts.shear.resize(m);
@@ -254,18 +234,18 @@ template <class T>
 void CpuBackend<T>::gather(T dt, bool kick, StepStats& out) {
   ParticleArrays<T>& p = s_.particles;
   const std::size_t walls = s_.walls.size();
-  const T half = T(0.5 * dt_);
+  const T half = T(0.5 * setup_.dt);
   const DampingParams<T> damping = tables_.damping;
   const std::vector<std::uint32_t>& owned = nl_.ownedStart();
   const std::vector<std::uint32_t>& inStart = nl_.incomingStart();
   const std::vector<std::uint32_t>& in = nl_.incoming();
-  const bool pairs = contacts_;
+  const bool pairs = setup_.contacts;
   const Sums sums = deterministicSum<Sums>(p.size(), [&](std::size_t k, Sums& acc) {
     if (!(p.flags[k] & kParticleActive)) return;
     Vec3<T> f = zero3<T>(), t = zero3<T>();
-    for (std::uint32_t e = bondStart_[k]; e < bondStart_[k + 1]; ++e) {
-      const std::uint32_t bond = bondEntry_[e] >> 1;
-      if (bondEntry_[e] & 1u) {
+    for (std::uint32_t e = setup_.bonds.start[k]; e < setup_.bonds.start[k + 1]; ++e) {
+      const std::uint32_t bond = setup_.bonds.entry[e] >> 1;
+      if (setup_.bonds.entry[e] & 1u) {
         f += bondForce_[bond];
         t += bondTorqueJ_[bond];
       } else {
@@ -299,7 +279,7 @@ void CpuBackend<T>::gather(T dt, bool kick, StepStats& out) {
       acc.power += std::fabs(double(dot(f, p.velocity[k]) + dot(t, p.angularVelocity[k])));
       return;
     }
-    const Vec3<T> weight = gravity_ * p.mass[k];
+    const Vec3<T> weight = setup_.gravity * p.mass[k];
     if (kick) {
       p.velocity[k] = halfKick(p.velocity[k], f + weight, T(1) / p.mass[k], half, damping, true);
       p.angularVelocity[k] = halfKick(p.angularVelocity[k], t, T(1) / p.inertia[k], half, damping, true);
@@ -313,10 +293,10 @@ void CpuBackend<T>::gather(T dt, bool kick, StepStats& out) {
   out.kineticEnergy = sums.kinetic;
   out.rotationalEnergy = sums.rotational;
   out.inputPower = sums.power;
-  out.maxStepOverRadius = std::sqrt(sums.motion) * dt_;
+  out.maxStepOverRadius = std::sqrt(sums.motion) * setup_.dt;
   for (std::size_t w = 0; w < walls; ++w) {
     out.wallForce[w] = sums.wall[w];
-    out.inputPower += std::fabs(dot(sums.wall[w], wallVelocity_[w]));
+    out.inputPower += std::fabs(dot(sums.wall[w], setup_.wallVelocity[w]));
   }
 }
 
@@ -350,7 +330,7 @@ Energies CpuBackend<T>::energies() {
     const T length = norm(p.position[b.pair[k].j] - p.position[b.pair[k].i]);
     e.bond += double(bondElasticEnergy(tables_.bond[b.material[k]], b.radius[k], b.restLength[k], length, b.history(k)));
   });
-  const E ec = !contacts_ ? E{} : deterministicSum<E>(c.size(), [&](std::size_t k, E& e) {
+  const E ec = !setup_.contacts ? E{} : deterministicSum<E>(c.size(), [&](std::size_t k, E& e) {
     const auto [i, j] = c.pair[k];
     const T overlap = p.radius[i] + p.radius[j] - norm(p.position[j] - p.position[i]);
     if (!(overlap > T(0))) return;

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "solver/backend.h"
+#include "solver/backend_setup.h"
 #include "solver/neighbor.h"
 #include "solver/params.h"
 #include "solver/state.h"
@@ -43,19 +44,10 @@ private:
   void bondLoads(T dt, StepStats& out);
   void pairLoads(T dt);
   void gather(T dt, bool kick, StepStats& out);
-  void moveWalls();
 
   State<T>& s_;
   ModelTables<T> tables_;
-  double dt_;
-  Vec3<T> gravity_;
-  Box domain_;
-  bool contacts_;
-  T skin_;
-  std::vector<Vec3d> wallPoint0_, wallVelocity_;
-
-  // Particle -> bond CSR: entries 2 b + (1 if the particle is the bond's j).
-  std::vector<std::uint32_t> bondStart_, bondEntry_;
+  HostSetup<T> setup_;  // dt, gravity, domain, skin, walls, particle -> bond CSR (backend_setup.h)
   std::vector<Vec3<T>> bondForce_, bondTorqueI_, bondTorqueJ_;
 
   NeighbourList<T> nl_;

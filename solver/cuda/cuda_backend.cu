@@ -62,7 +62,6 @@ public:
 
 private:
   void upload();
-  void moveWalls();
   void rebuild();
   void removeLeaving(StepStats& out);
   void forces(T dt, bool kick);
@@ -100,13 +99,7 @@ private:
 
   State<T>& s_;
   ModelTables<T> tables_;
-  double dt_;
-  Vec3<T> gravity_;
-  Box domain_;
-  bool contacts_;
-  T skin_;
-  std::vector<Vec3d> wallPoint0_, wallVelocity_;
-  std::vector<std::uint32_t> bondStart_, bondEntry_;  // host copy of the CSR (removals)
+  HostSetup<T> setup_;  // dt, gravity, domain, skin, walls, the CPU's particle -> bond CSR (host copy)
 
   cudaStream_t stream_ = nullptr;
   cuda::StepBlock* hostBlock_ = nullptr;  // pinned
@@ -155,30 +148,19 @@ template <class T>
 CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
     : s_(state),
       tables_(makeModelTables<T>(scene)),
-      dt_(scene.timestep.dt),
-      gravity_(vec3Cast<T>(scene.gravity)),
-      domain_(scene.domain),
-      contacts_(scene.contacts.enabled) {
+      setup_(hostSetup(state, scene)) {
   if (!cudaAvailable()) throw std::runtime_error("CUDA backend: no CUDA device available");
   if (s_.walls.size() > std::size_t(kMaxWalls)) throw std::runtime_error("CUDA backend: more than kMaxWalls walls");
   const ParticleArrays<T>& p = s_.particles;
   const std::size_t n = p.size();
   if (n >= 0xffffffffu || s_.bonds.size() >= 0x7fffffffu) throw std::runtime_error("CUDA backend: too many elements");
-  skin_ = verletSkin(s_, scene);  // the CPU backend's rule (solver/backend_setup.h)
-  for (const WallSpec& w : scene.walls) {
-    wallPoint0_.push_back(w.point);
-    wallVelocity_.push_back(w.velocity);
-  }
   const BondArrays<T>& b = s_.bonds;
-  BondIncidence csr = bondIncidence(b.pair, n);  // the CPU's gather order
-  bondStart_ = std::move(csr.start);
-  bondEntry_ = std::move(csr.entry);
 
   PBPM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
   PBPM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&hostBlock_), sizeof(cuda::StepBlock)));
   std::memset(hostBlock_, 0, sizeof(cuda::StepBlock));
-  dBondStart_.upload(bondStart_, stream_);
-  dBondEntry_.upload(bondEntry_, stream_);
+  dBondStart_.upload(setup_.bonds.start, stream_);
+  dBondEntry_.upload(setup_.bonds.entry, stream_);
   dBond_.upload(tables_.bond, stream_);
   dParticle_.upload(tables_.particle, stream_);
   dWall_.upload(tables_.wall, stream_);
@@ -262,12 +244,6 @@ void CudaBackend<T>::syncToHost() {
 }
 
 template <class T>
-void CudaBackend<T>::moveWalls() {
-  for (std::size_t w = 0; w < wallPoint0_.size(); ++w)
-    s_.walls.plane[w].point = vec3Cast<T>(wallPoint0_[w] + wallVelocity_[w] * s_.time);
-}
-
-template <class T>
 void CudaBackend<T>::readBlock() {
   PBPM_CUDA_CHECK(cudaMemcpyAsync(hostBlock_, block_.data(), sizeof(cuda::StepBlock), cudaMemcpyDeviceToHost, stream_));
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));
@@ -278,8 +254,8 @@ template <class T>
 void CudaBackend<T>::prime(StepStats& out) {
   out.broken.clear();
   out.removed.clear();
-  moveWalls();
-  out.neighboursRebuilt = contacts_ && rebuildRequested_;
+  moveWalls(s_, setup_);
+  out.neighboursRebuilt = setup_.contacts && rebuildRequested_;
   if (out.neighboursRebuilt) rebuild();
   block_.zero(stream_);
   forces(T(0), false);
@@ -291,20 +267,20 @@ void CudaBackend<T>::step(StepStats& out) {
   out.broken.clear();
   out.removed.clear();
   out.neighboursRebuilt = false;
-  const T dt = T(dt_), half = T(0.5 * dt_);
-  const bool bounded = domain_.bounded();
+  const T dt = T(setup_.dt), half = T(0.5 * setup_.dt);
+  const bool bounded = setup_.domain.bounded();
   // The drift still measures the displacement (a few MB of reads): finish() checks it against the
   // prediction the decision below was taken on.
-  const bool track = contacts_ && !rebuildRequested_;
+  const bool track = setup_.contacts && !rebuildRequested_;
   stepped_ = true;
   tracked_ = track;
   block_.zero(stream_);
-  cuda::launchDrift<T>(particles(), gravity_, dt, half, tables_.damping, bounded, vec3Cast<T>(domain_.lo),
-                       vec3Cast<T>(domain_.hi), track, nl_.xBuild.data(), nl_.rBuild.data(), leaving_.data(),
+  cuda::launchDrift<T>(particles(), setup_.gravity, dt, half, tables_.damping, bounded,
+                       vec3Cast<T>(setup_.domain.lo), vec3Cast<T>(setup_.domain.hi), track, nl_.xBuild.data(), nl_.rBuild.data(), leaving_.data(),
                        block_.data(), stream_);
-  s_.time += dt_;
+  s_.time += setup_.dt;
   ++s_.step;
-  moveWalls();
+  moveWalls(s_, setup_);
   if (bounded && nextLeaving_) {  // rare: particles leave the domain in this drift
     readBlock();
     if (hostBlock_->leaving) removeLeaving(out);
@@ -312,7 +288,7 @@ void CudaBackend<T>::step(StepStats& out) {
   double maxDisp2 = 0, maxGrowth = 0;
   std::memcpy(&maxDisp2, &nextDisp2Bits_, sizeof(double));
   std::memcpy(&maxGrowth, &nextGrowthBits_, sizeof(double));
-  if (contacts_ && (rebuildRequested_ || nl_.stale(T(std::sqrt(maxDisp2)), T(maxGrowth)))) {
+  if (setup_.contacts && (rebuildRequested_ || nl_.stale(T(std::sqrt(maxDisp2)), T(maxGrowth)))) {
     rebuild();
     out.neighboursRebuilt = true;
   }
@@ -332,8 +308,8 @@ void CudaBackend<T>::removeLeaving(StepStats& out) {
     if (!hLeaving_[k]) continue;
     idx.push_back(static_cast<std::uint32_t>(k));
     out.removed.push_back({s_.step, s_.time, static_cast<std::uint32_t>(k), vec3Cast<double>(hX_[k])});
-    for (std::uint32_t e = bondStart_[k]; e < bondStart_[k + 1]; ++e) {
-      const std::uint32_t bond = bondEntry_[e] >> 1;
+    for (std::uint32_t e = setup_.bonds.start[k]; e < setup_.bonds.start[k + 1]; ++e) {
+      const std::uint32_t bond = setup_.bonds.entry[e] >> 1;
       if (hStatus_[bond] != kBondIntact) continue;
       hStatus_[bond] = kBondParticleRemoved;
       const Vec3d mid = vec3Cast<double>(hX_[b.pair[bond].i] + hX_[b.pair[bond].j]) * 0.5;
@@ -352,7 +328,7 @@ template <class T>
 void CudaBackend<T>::rebuild() {
   prevPairs_.swap(nl_.pairs);
   prevShear_.swap(contactShear_);
-  nl_.build(particles(), skin_, stream_);
+  nl_.build(particles(), setup_.skin, stream_);
   const std::uint32_t m = nl_.pairCount();
   contactShear_.resize(m, 1.25);
   cuda::launchCarryHistory<T>(nl_.pairs.data(), contactShear_.data(), m, prevPairs_.data(), prevShear_.data(),
@@ -372,14 +348,20 @@ void CudaBackend<T>::forces(T dt, bool kick) {
   const cuda::LoadView<T> bl{bForce_.data(), bTorqueI_.data(), bTorqueJ_.data()};
   cuda::launchBondLoads<T>(p, bonds(), bl, tab, dt, events_.data(), block_.data(), stream_);
   const cuda::PairView<T> c = pairs();
-  if (contacts_) cuda::launchPairLoads<T>(p, c, tab, dt, stream_);
+  if (setup_.contacts) cuda::launchPairLoads<T>(p, c, tab, dt, stream_);
   const cuda::WallSet<T> ws = walls();
   scratch_.resize(std::size_t(cuda::kSumWall + 3 * ws.count) * p.n);
-  const cuda::DriftPrediction<T> next{contacts_,           nl_.xBuild.data(),       nl_.rBuild.data(),
-                                      domain_.bounded(),    vec3Cast<T>(domain_.lo), vec3Cast<T>(domain_.hi),
-                                      T(dt_),               T(0.5 * dt_),            block_.data()};
-  cuda::launchGather<T>(p, {dBondStart_.data(), dBondEntry_.data()}, bl, c, contacts_, ws, wallShear_.data(), tab,
-                        gravity_, dt, T(0.5 * dt_), kick, next, scratch_.data(), stream_);
+  const cuda::DriftPrediction<T> next{setup_.contacts,
+                                      nl_.xBuild.data(),
+                                      nl_.rBuild.data(),
+                                      setup_.domain.bounded(),
+                                      vec3Cast<T>(setup_.domain.lo),
+                                      vec3Cast<T>(setup_.domain.hi),
+                                      T(setup_.dt),
+                                      T(0.5 * setup_.dt),
+                                      block_.data()};
+  cuda::launchGather<T>(p, {dBondStart_.data(), dBondEntry_.data()}, bl, c, setup_.contacts, ws, wallShear_.data(),
+                        tab, setup_.gravity, dt, T(0.5 * setup_.dt), kick, next, scratch_.data(), stream_);
 }
 
 template <class T>
@@ -394,7 +376,7 @@ void CudaBackend<T>::finish(StepStats& out) {
   // measurement must equal it (same operations, same values; a mismatch is a bug, not physics).
   if (stepped_ && tracked_ && (r.maxDisp2Bits != nextDisp2Bits_ || r.maxGrowthBits != nextGrowthBits_))
     throw std::logic_error("CUDA backend: the drift's displacement differs from the gather's prediction");
-  if (stepped_ && domain_.bounded() && r.leaving != nextLeaving_)
+  if (stepped_ && setup_.domain.bounded() && r.leaving != nextLeaving_)
     throw std::logic_error("CUDA backend: " + std::to_string(r.leaving) + " particles left the domain, " +
                            std::to_string(nextLeaving_) + " predicted");
   stepped_ = tracked_ = false;
@@ -415,11 +397,11 @@ void CudaBackend<T>::finish(StepStats& out) {
   out.kineticEnergy = r.sums[cuda::kSumKinetic];
   out.rotationalEnergy = r.sums[cuda::kSumRotational];
   out.inputPower = r.sums[cuda::kSumPower];
-  out.maxStepOverRadius = std::sqrt(r.sums[cuda::kSumMotion]) * dt_;
+  out.maxStepOverRadius = std::sqrt(r.sums[cuda::kSumMotion]) * setup_.dt;
   for (std::size_t w = 0; w < walls; ++w) {
     const double* f = r.sums + cuda::kSumWall + 3 * w;
     out.wallForce[w] = {f[0], f[1], f[2]};
-    out.inputPower += std::fabs(dot(out.wallForce[w], wallVelocity_[w]));
+    out.inputPower += std::fabs(dot(out.wallForce[w], setup_.wallVelocity[w]));
   }
 }
 
@@ -435,7 +417,7 @@ Energies CudaBackend<T>::energies() {
   cuda::launchReduce(scratch_.data(), 3, p.n, -1, partial_.data(), out, stream_);
   cuda::launchBondEnergy<T>(p, bonds(), tab, scratch_.data(), stream_);
   cuda::launchReduce(scratch_.data(), 1, static_cast<std::uint32_t>(nb), -1, partial_.data(), out + 3, stream_);
-  if (contacts_) {
+  if (setup_.contacts) {
     cuda::launchContactEnergy<T>(p, c, tab, scratch_.data(), stream_);
     cuda::launchReduce(scratch_.data(), 1, c.n, -1, partial_.data(), out + 4, stream_);
   } else {
