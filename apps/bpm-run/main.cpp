@@ -2,15 +2,14 @@
 // Thin: parses arguments, picks the backend, calls pbpm::runScene (solver/io/run.h), prints the
 // summary. Exit codes (DESIGN.md): 0 done (also when interrupted with a checkpoint written),
 // 2 bad input or usage, 1 internal failure (including a run that blew up).
-#include <tbb/global_control.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <memory>
 #include <string>
 
+#include "apps/common/app_main.h"
 #include "common/error.h"
-#include "common/progress.h"
 #include "solver/io/run.h"
 
 #ifdef PBPM_HAVE_CUDA_BACKEND
@@ -48,17 +47,10 @@ int main(int argc, char** argv) {
                  "--restart the checkpoint's (another one is refused)")
       ->check(CLI::IsMember({"double", "float"}));
   app.add_flag("-q,--quiet", opt.quiet, "no progress output");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : kExitBadInput;
-  }
-  std::unique_ptr<tbb::global_control> tc;
-  if (threads > 0)
-    tc = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
-  Progress::installSignalHandlers();
-  try {
+  int rc = kExitOk;
+  if (!app::parseCommandLine(app, argc, argv, rc)) return rc;
+  const auto limit = app::limitThreads(threads);
+  return app::runProgram("bpm-run", [&] {
     if (backend == "cuda") {
 #ifdef PBPM_HAVE_CUDA_BACKEND
       if (!cudaAvailable())
@@ -71,20 +63,16 @@ int main(int argc, char** argv) {
                        "use --backend cpu");
 #endif
     }
-    const RunSummary s = runScene(opt);
-    std::fputs(s.summaryText().c_str(), stdout);
-    if (s.stopReason == "interrupted")
-      std::fprintf(stderr, "bpm-run: interrupted; %s holds a checkpoint: continue with --restart %s\n", opt.out.c_str(),
-                   opt.out.c_str());
-  } catch (const InputError& e) {
-    std::fprintf(stderr, "bpm-run: error: %s\n", e.what());
-    return kExitBadInput;
-  } catch (const SimulationError& e) {
-    std::fprintf(stderr, "bpm-run: simulation failed: %s\n", e.what());
-    return kExitInternal;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "bpm-run: internal error: %s\n", e.what());
-    return kExitInternal;
-  }
-  return kExitOk;
+    try {
+      const RunSummary s = runScene(opt);
+      std::fputs(s.summaryText().c_str(), stdout);
+      if (s.stopReason == "interrupted")
+        std::fprintf(stderr, "bpm-run: interrupted; %s holds a checkpoint: continue with --restart %s\n",
+                     opt.out.c_str(), opt.out.c_str());
+    } catch (const SimulationError& e) {
+      std::fprintf(stderr, "bpm-run: simulation failed: %s\n", e.what());
+      return kExitInternal;
+    }
+    return kExitOk;
+  });
 }

@@ -1,13 +1,7 @@
 // ct2bpm: microCT volume (or the built-in pellet phantom) -> OpenVDB mask -> external surface
 // (and, with the structure library, the bonded-particle structure).
-#include <tbb/global_control.h>
-
-#include <cstdio>
-#include <memory>
-
+#include "apps/common/app_main.h"
 #include "apps/ct2bpm/commands.h"
-#include "common/error.h"
-#include "common/progress.h"
 
 namespace pbpm::app {
 GlobalOptions gGlobal;
@@ -28,26 +22,12 @@ int main(int argc, char** argv) {
   cmds.emplace_back(sf, app::addSurfaceCommand(*sf));
   auto* bd = app.add_subcommand("build", "bonded-particle structure of Sect. 2.2.2 (structure.h5 + .xdmf)");
   cmds.emplace_back(bd, app::addBuildCommand(*bd));
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : kExitBadInput;
-  }
-  std::unique_ptr<tbb::global_control> tc;
-  if (app::gGlobal.threads > 0)
-    tc = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                               app::gGlobal.threads);
-  Progress::installSignalHandlers();
-  try {
+  int rc = kExitOk;
+  if (!app::parseCommandLine(app, argc, argv, rc)) return rc;
+  const auto threads = app::limitThreads(app::gGlobal.threads);
+  return app::runProgram("ct2bpm", [&] {
     for (auto& [sub, run] : cmds)
       if (sub->parsed()) run();
-  } catch (const InputError& e) {
-    std::fprintf(stderr, "ct2bpm: error: %s\n", e.what());
-    return kExitBadInput;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "ct2bpm: internal error: %s\n", e.what());
-    return kExitInternal;
-  }
-  return kExitOk;
+    return kExitOk;
+  });
 }
