@@ -8,26 +8,13 @@
 #include "common/error.h"
 #include "imaging/flux.h"
 #include "imaging/voxelize.h"
+#include "random_structure.h"
 
 using namespace pbpm;
 
 namespace {
 
-struct Structure {
-  std::vector<double> pos, rad, brad;
-  std::vector<std::int64_t> pair;
-  ParticlesView P() const { return {pos.data(), rad.data(), rad.size()}; }
-  BondsView B() const { return {pair.data(), brad.data(), brad.size()}; }
-  int particle(double x, double y, double z, double r) {
-    pos.insert(pos.end(), {x, y, z});
-    rad.push_back(r);
-    return int(rad.size()) - 1;
-  }
-  void bond(int a, int b, double r) {
-    pair.insert(pair.end(), {a, b});
-    brad.push_back(r);
-  }
-};
+using test::Structure;
 
 GridGeometry grid(int n, double vs = 1e-5) {
   GridGeometry g;
@@ -46,22 +33,7 @@ BitMask full(const GridGeometry& g) {
 // Random structure (positions in voxel units with fractional offsets, radii 2-6 voxels) and bonds
 // between near particles.
 Structure randomStructure(const GridGeometry& g, int n, int m, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  Structure s;
-  const double vs = g.voxel_size;
-  for (int i = 0; i < n; ++i)
-    s.particle(g.origin[0] + (-3 + (g.dims[0] + 6) * U(rng)) * vs, g.origin[1] + (-3 + (g.dims[1] + 6) * U(rng)) * vs,
-               g.origin[2] + (-3 + (g.dims[2] + 6) * U(rng)) * vs, (2 + 4 * U(rng)) * vs);
-  while (int(s.brad.size()) < m) {
-    const int a = int(U(rng) * n) % n, b = int(U(rng) * n) % n;
-    if (a == b) continue;
-    double d2 = 0;
-    for (int ax = 0; ax < 3; ++ax) d2 += std::pow(s.pos[3 * a + ax] - s.pos[3 * b + ax], 2);
-    if (std::sqrt(d2) > 20 * vs) continue;
-    s.bond(a, b, (0.8 + 3.5 * U(rng)) * vs);
-  }
-  return s;
+  return test::randomStructure(g, n, m, seed, {3.0, 0.0, false, 20.0, 0.8, 3.5});
 }
 
 std::size_t countBondVoxels(const GridGeometry& g, const Structure& s, std::size_t b, const BitMask& region,

@@ -11,17 +11,13 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "imaging/voxelize.h"
+#include "random_structure.h"
 
 using namespace pbpm;
 
 namespace {
 
-struct Structure {
-  std::vector<double> pos, rad, brad;
-  std::vector<std::int64_t> pair;
-  ParticlesView P() const { return {pos.data(), rad.data(), rad.size()}; }
-  BondsView B() const { return {pair.data(), brad.data(), brad.size()}; }
-};
+using test::Structure;
 
 // Voxel size 1/8 m and origins on multiples of it keep (p - origin)/vs exact, so the half-voxel
 // positions below are exact ties of the snapping rule.
@@ -37,35 +33,7 @@ GridGeometry testGrid(std::array<int, 3> dims = {70, 40, 44}) {
 // fractional voxel offsets, a quarter of them exact half-voxel ties; m bonds between near particles
 // with radii 0.5-5 voxels (some thicker than a particle), plus a pair snapped onto one voxel.
 Structure randomStructure(const GridGeometry& g, int n, int m, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  Structure s;
-  const double vs = g.voxel_size;
-  for (int i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) {
-      const double t = -4.0 + (g.dims[a] + 8.0) * U(rng);
-      const double idx = U(rng) < 0.25 ? std::floor(t) + 0.5 : t;
-      s.pos.push_back(g.origin[a] + idx * vs);
-    }
-    s.rad.push_back((2.0 + 4.0 * U(rng)) * vs);
-  }
-  // two particles that snap to the same voxel (a degenerate bond)
-  s.pos.insert(s.pos.end(), {g.origin[0] + 10.1 * vs, g.origin[1] + 10.2 * vs, g.origin[2] + 10.3 * vs,
-                             g.origin[0] + 9.9 * vs, g.origin[1] + 9.8 * vs, g.origin[2] + 10.4 * vs});
-  s.rad.insert(s.rad.end(), {3 * vs, 2.5 * vs});
-  s.pair.insert(s.pair.end(), {n, n + 1});
-  s.brad.push_back(2 * vs);
-  const int np = n + 2;
-  while (int(s.brad.size()) < m) {
-    const int a = int(U(rng) * np) % np, b = int(U(rng) * np) % np;
-    if (a == b) continue;
-    double d2 = 0;
-    for (int ax = 0; ax < 3; ++ax) d2 += std::pow(s.pos[3 * a + ax] - s.pos[3 * b + ax], 2);
-    if (std::sqrt(d2) > 22 * vs) continue;
-    s.pair.insert(s.pair.end(), {a, b});
-    s.brad.push_back((0.5 + 4.5 * U(rng)) * vs);
-  }
-  return s;
+  return test::randomStructure(g, n, m, seed, {4.0, 0.25, true, 22.0, 0.5, 4.5});
 }
 
 LatticeBond latticeOf(const GridGeometry& g, const Structure& s, std::size_t b) {

@@ -13,42 +13,18 @@
 #include "imaging/flux.h"
 #include "imaging/voxelize.h"
 #include "imaging/voxelize_vdb.h"
+#include "random_structure.h"
 
 using namespace pbpm;
 
 namespace {
 
-struct Structure {
-  std::vector<double> pos, rad, brad;
-  std::vector<std::int64_t> pair;
-  ParticlesView P() const { return {pos.data(), rad.data(), rad.size()}; }
-  BondsView B() const { return {pair.data(), brad.data(), brad.size()}; }
-};
+using test::Structure;
 
 // Dense overlapping particles (many voxels claimed by several particles, exact distance ties from
 // half-voxel positions with an exact voxel size of 1/8) and bonds between near particles.
 Structure randomStructure(const GridGeometry& g, int n, int m, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  Structure s;
-  const double vs = g.voxel_size;
-  for (int i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) {
-      const double t = -3.0 + (g.dims[a] + 6.0) * U(rng);
-      s.pos.push_back(g.origin[a] + (U(rng) < 0.3 ? std::floor(t) + 0.5 : t) * vs);
-    }
-    s.rad.push_back((2.0 + 4.0 * U(rng)) * vs);
-  }
-  while (int(s.brad.size()) < m) {
-    const int a = int(U(rng) * n) % n, b = int(U(rng) * n) % n;
-    if (a == b) continue;
-    double d2 = 0;
-    for (int ax = 0; ax < 3; ++ax) d2 += std::pow(s.pos[3 * a + ax] - s.pos[3 * b + ax], 2);
-    if (std::sqrt(d2) > 18 * vs) continue;
-    s.pair.insert(s.pair.end(), {a, b});
-    s.brad.push_back((0.8 + 3.5 * U(rng)) * vs);
-  }
-  return s;
+  return test::randomStructure(g, n, m, seed, {3.0, 0.3, false, 18.0, 0.8, 3.5});
 }
 
 GridGeometry testGrid() {
