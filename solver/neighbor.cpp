@@ -8,6 +8,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include "solver/cell_grid_rule.h"
+
 namespace pbpm {
 
 namespace {
@@ -75,20 +77,10 @@ void NeighbourList<T>::build(std::size_t n, const Vec3<T>* x, const T* radius, c
   }
   if (active == 0) lo = hi = {T(0), T(0), T(0)};
   const double ext[3] = {double(hi.x) - lo.x, double(hi.y) - lo.y, double(hi.z) - lo.z};
-  if (!std::isfinite(ext[0] + ext[1] + ext[2]) || !std::isfinite(double(rMax)))
-    throw std::runtime_error("neighbour list: non-finite particle position or radius");
+  const CellGridShape shape = cellGridShape(ext, double(rMax), double(skin), active);
   lo_ = lo;
-  // A little above the largest cutoff, so rounding of the cell coordinates cannot put a listed pair
-  // two cells apart.
-  double cell = std::max((2.0 * rMax + skin) * 1.0001, 1e-300);
-  const double cap = 2.0 * static_cast<double>(active) + 8.0;
-  double d[3];
-  for (;;) {
-    for (int a = 0; a < 3; ++a) d[a] = std::floor(ext[a] / cell) + 1.0;
-    if (d[0] * d[1] * d[2] <= cap) break;
-    cell *= std::max(1.26, std::cbrt(d[0] * d[1] * d[2] / cap));
-  }
-  for (int a = 0; a < 3; ++a) dims_[a] = static_cast<std::int64_t>(d[a]);
+  const double cell = shape.cell;
+  for (int a = 0; a < 3; ++a) dims_[a] = shape.dims[a];
   cellSize_ = static_cast<T>(cell);
   const std::size_t cells = static_cast<std::size_t>(dims_[0] * dims_[1] * dims_[2]);
 

@@ -9,6 +9,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "solver/cell_grid_rule.h"
 #include "solver/cuda/check.cuh"
 
 namespace pbpm::cuda {
@@ -206,18 +207,10 @@ void DeviceNeighbourList<T>::build(const ParticleView<T>& p, T skin, cudaStream_
   }
   if (active == 0) lo = hi = {T(0), T(0), T(0)};
   const double ext[3] = {double(hi.x) - lo.x, double(hi.y) - lo.y, double(hi.z) - lo.z};
-  if (!std::isfinite(ext[0] + ext[1] + ext[2]) || !std::isfinite(double(rMax)))
-    throw std::runtime_error("neighbour list: non-finite particle position or radius");
-  double cell = std::max((2.0 * rMax + skin) * 1.0001, 1e-300);
-  const double cap = 2.0 * static_cast<double>(active) + 8.0;
-  double d[3];
-  for (;;) {
-    for (int a = 0; a < 3; ++a) d[a] = std::floor(ext[a] / cell) + 1.0;
-    if (d[0] * d[1] * d[2] <= cap) break;
-    cell *= std::max(1.26, std::cbrt(d[0] * d[1] * d[2] / cap));
-  }
+  const CellGridShape shape = cellGridShape(ext, double(rMax), double(skin), active);  // the CPU's rule
+  const double cell = shape.cell;
   Grid g{};
-  for (int a = 0; a < 3; ++a) g.dims[a] = static_cast<std::int64_t>(d[a]);
+  for (int a = 0; a < 3; ++a) g.dims[a] = shape.dims[a];
   g.cells = static_cast<std::uint32_t>(g.dims[0] * g.dims[1] * g.dims[2]);
   cells_ = g.cells;
   const T cellSize = static_cast<T>(cell);
