@@ -10,20 +10,13 @@
 #include <memory>
 
 #include "bench/bench_common.h"
+#include "common/cpu_time.h"
 #include "imaging/binarize.h"
 #include "imaging/phantom.h"
 #include "imaging/vdb_io.h"
 #include "structure/pipeline.h"
 
 using namespace pbpm;
-
-namespace {
-double cpuSeconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_build: the structure generator on the default phantom"};
@@ -43,7 +36,7 @@ int main(int argc, char** argv) {
   bench::Json j;
   j.machine();
   j.num("threads", threads > 0 ? threads : double(std::thread::hardware_concurrency()));
-  const double t0 = bench::now(), c0 = cpuSeconds();
+  const double t0 = bench::now(), c0 = pbpm::cpuSeconds();
   BitMask solid;
   if (!mask.empty()) {
     solid = readMaskVdb(mask, "solid");
@@ -56,18 +49,18 @@ int main(int argc, char** argv) {
     j.str("input", sample ? "phantom sample" : "default phantom");
   }
   j.num("input.seconds", bench::now() - t0);
-  j.num("input.cpu_s", cpuSeconds() - c0);
+  j.num("input.cpu_s", pbpm::cpuSeconds() - c0);
   j.num("input.dims_x", solid.geom.dims[0]);
   j.num("input.dims_y", solid.geom.dims[1]);
   j.num("input.dims_z", solid.geom.dims[2]);
   j.num("input.voxel_size_m", solid.geom.voxel_size);
 
   bench::resetPeak();
-  const double t1 = bench::now(), c1 = cpuSeconds();
+  const double t1 = bench::now(), c1 = pbpm::cpuSeconds();
   BuildReport rep;
   const Structure s = buildStructure(solid, p, &rep);
   j.num("build.seconds", bench::now() - t1);
-  j.num("build.cpu_s", cpuSeconds() - c1);
+  j.num("build.cpu_s", pbpm::cpuSeconds() - c1);
   j.num("build.peak_rss_mb", bench::peakSinceResetMB());
   for (const auto& st : rep.steps) {
     j.num("step." + st.name + "_s", st.seconds);
@@ -94,7 +87,7 @@ int main(int argc, char** argv) {
   j.num("porosity.structure", rep.structurePorosity);
   j.num("external_area_m2", rep.externalArea);
   j.num("total.seconds", bench::now() - t0);
-  j.num("total.cpu_s", cpuSeconds() - c0);
+  j.num("total.cpu_s", pbpm::cpuSeconds() - c0);
   j.num("total.peak_rss_mb", bench::peakRssMB());
   j.print();
   return 0;

@@ -9,16 +9,9 @@
 #include <memory>
 
 #include "bench/bench_common.h"
+#include "common/cpu_time.h"
 #include "common/progress.h"
 #include "imaging/phantom.h"
-
-// User + system CPU time of this process so far, s: next to the wall time it shows how much of the
-// machine the run got (the development machine's 2 cores are shared).
-static double cpuSeconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_phantom: time the default pellet phantom"};
@@ -35,9 +28,9 @@ int main(int argc, char** argv) {
   pbpm::PhantomParams p;
   p.seed = seed;
   pbpm::Progress progress("phantom", quiet);
-  const double rss0 = pbpm::bench::peakRssMB(), t0 = pbpm::bench::now(), c0 = cpuSeconds();
+  const double rss0 = pbpm::bench::peakRssMB(), t0 = pbpm::bench::now(), c0 = pbpm::cpuSeconds();
   const pbpm::Phantom ph = pbpm::makePhantom(p, &progress);
-  const double t1 = pbpm::bench::now(), c1 = cpuSeconds();
+  const double t1 = pbpm::bench::now(), c1 = pbpm::cpuSeconds();
   progress.done();
 
   pbpm::bench::Json j;

@@ -12,6 +12,7 @@
 #include <tuple>
 
 #include "bench/bench_common.h"
+#include "common/cpu_time.h"
 #include "common/progress.h"
 #include "imaging/flux.h"
 #include "imaging/voxelize.h"
@@ -27,24 +28,6 @@ struct Structure {
   ParticlesView P() const { return {pos.data(), rad.data(), rad.size()}; }
   BondsView B() const { return {pair.data(), brad.data(), brad.size()}; }
 };
-
-// Peak RSS since the last reset (VmHWM after writing 5 to clear_refs), so each step reports its own
-// peak rather than the process maximum so far.
-void resetPeak() { std::ofstream("/proc/self/clear_refs") << "5"; }
-// User + system CPU seconds of this process: on a shared machine wall time measures the neighbours
-// too; cpu_s / threads is what the step would take on idle cores.
-double cpuSeconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-double stepPeakMB() {
-  std::ifstream f("/proc/self/status");
-  std::string line;
-  while (std::getline(f, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
-  return bench::peakRssMB();
-}
 
 // Jittered FCC lattice inside the cylinder (radius Rc, height H, axis z from 0), centres at least
 // r from the walls; the lattice constant is chosen for ~n particles.
@@ -155,14 +138,14 @@ int main(int argc, char** argv) {
   j.num("memory.structure_rss_mb", baseMB);
 
   Progress quiet("bench", true);
-  resetPeak();
+  bench::resetPeak();
   t = bench::now();
-  double c = cpuSeconds();
+  double c = pbpm::cpuSeconds();
   Voxelization v = voxelize(g, s.P(), s.B(), &quiet);
   j.num("voxelize.s", bench::now() - t);
-  j.num("voxelize.cpu_s", cpuSeconds() - c);
-  j.num("voxelize.peak_rss_mb", stepPeakMB());
-  j.num("voxelize.peak_above_structure_mb", stepPeakMB() - baseMB);
+  j.num("voxelize.cpu_s", pbpm::cpuSeconds() - c);
+  j.num("voxelize.peak_rss_mb", bench::peakSinceResetMB());
+  j.num("voxelize.peak_above_structure_mb", bench::peakSinceResetMB() - baseMB);
   j.num("voxelize.particle_voxels", double(v.particleVoxels));
   j.num("voxelize.bond_voxels", double(v.bondVoxels));
 
@@ -180,14 +163,14 @@ int main(int argc, char** argv) {
     }
   }
   if (!noFlux) {
-  resetPeak();
+  bench::resetPeak();
   t = bench::now();
-  c = cpuSeconds();
+  c = pbpm::cpuSeconds();
   std::size_t nFlux = 0;
   const auto f = meanFlux(g, s.P(), s.B(), region, v.particle, &nFlux);
   j.num("mean_flux.s", bench::now() - t);
-  j.num("mean_flux.cpu_s", cpuSeconds() - c);
-  j.num("mean_flux.peak_rss_mb", stepPeakMB());
+  j.num("mean_flux.cpu_s", pbpm::cpuSeconds() - c);
+  j.num("mean_flux.peak_rss_mb", bench::peakSinceResetMB());
   j.num("mean_flux.x", f[0]);
   j.num("mean_flux.y", f[1]);
   j.num("mean_flux.z", f[2]);
@@ -202,27 +185,27 @@ int main(int argc, char** argv) {
     return 0;
   }
   const double before = bench::currentRssMB();
-  resetPeak();
+  bench::resetPeak();
   t = bench::now();
-  c = cpuSeconds();
+  c = pbpm::cpuSeconds();
   VoxelGrids grids = buildVoxelGrids(g, s.P(), s.B(), {true, false}, &quiet);
   j.num("owner_grid.s", bench::now() - t);
-  j.num("owner_grid.cpu_s", cpuSeconds() - c);
-  j.num("owner_grid.peak_rss_mb", stepPeakMB());
-  j.num("owner_grid.peak_above_before_mb", stepPeakMB() - before);
+  j.num("owner_grid.cpu_s", pbpm::cpuSeconds() - c);
+  j.num("owner_grid.peak_rss_mb", bench::peakSinceResetMB());
+  j.num("owner_grid.peak_above_before_mb", bench::peakSinceResetMB() - before);
   j.num("owner_grid.leaves", double(grids.stats.ownerLeaves));
   j.num("owner_grid.active_voxels", double(grids.stats.ownerActive));
   j.num("owner_grid.mem_usage_mb", double(grids.stats.ownerBytes) / (1 << 20));
   j.num("owner_grid.bytes_per_leaf", double(grids.stats.ownerBytes) / double(std::max<std::size_t>(1, grids.stats.ownerLeaves)));
   if (fluxGrid) {
     const double before2 = bench::currentRssMB();
-    resetPeak();
+    bench::resetPeak();
     t = bench::now();
-    c = cpuSeconds();
+    c = pbpm::cpuSeconds();
     VoxelGrids fg = buildVoxelGrids(g, s.P(), s.B(), {false, true}, &quiet);
     j.num("flux_grid.s", bench::now() - t);
-    j.num("flux_grid.cpu_s", cpuSeconds() - c);
-    j.num("flux_grid.peak_above_before_mb", stepPeakMB() - before2);
+    j.num("flux_grid.cpu_s", pbpm::cpuSeconds() - c);
+    j.num("flux_grid.peak_above_before_mb", bench::peakSinceResetMB() - before2);
     j.num("flux_grid.leaves", double(fg.stats.fluxLeaves));
     j.num("flux_grid.active_voxels", double(fg.stats.fluxActive));
     j.num("flux_grid.mem_usage_mb", double(fg.stats.fluxBytes) / (1 << 20));

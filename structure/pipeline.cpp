@@ -1,6 +1,5 @@
 #include "structure/pipeline.h"
 
-#include <sys/resource.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
@@ -10,6 +9,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "common/cpu_time.h"
 #include "common/error.h"
 #include "common/progress.h"
 #include "imaging/flux.h"
@@ -21,14 +21,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
-// User + system CPU seconds of the process: on a shared machine the wall time of a step also
-// measures the neighbours; CPU time / threads is what the step takes on idle cores.
-double cpuNow() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
 
 // Number of voxels set in a & b (& c when given); bits past nx are zero in every mask.
 std::size_t countAnd(const BitMask& a, const BitMask& b, const BitMask* c = nullptr) {
@@ -67,9 +59,9 @@ Structure buildStructure(const BitMask& solid, const BuildParams& p, BuildReport
   if (g.count() == 0 || solid.countOn() == 0)
     throw InputError("structure generator: the CT solid mask is empty; expected solid voxels");
   BuildReport rep;
-  double cpu = cpuNow();
+  double cpu = pbpm::cpuSeconds();
   auto step = [&](const char* name, Clock::time_point t) {
-    const double c = cpuNow();
+    const double c = pbpm::cpuSeconds();
     rep.steps.push_back({name, since(t), c - cpu});
     cpu = c;
   };

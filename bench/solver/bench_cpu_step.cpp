@@ -11,17 +11,12 @@
 #include <tbb/info.h>
 
 #include "bench_common.h"
+#include "common/cpu_time.h"
 #include "block_scene.h"
 #include "solver/scene_builder.h"
 #include "solver/simulation.h"
 
 namespace {
-
-double cpuSeconds() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
 
 template <class T>
 void run(const pbpm::Scene& scene, int steps, int threads, bool contacts) {
@@ -31,9 +26,9 @@ void run(const pbpm::Scene& scene, int steps, int threads, bool contacts) {
   const double critical = sim.timestepEstimate().critical;
   const double dt = scene.timestep.dt;
   sim.run(5);
-  const double t1 = pbpm::bench::now(), c1 = cpuSeconds();
+  const double t1 = pbpm::bench::now(), c1 = pbpm::cpuSeconds();
   sim.run(steps);
-  const double elapsed = pbpm::bench::now() - t1, cpu = cpuSeconds() - c1;
+  const double elapsed = pbpm::bench::now() - t1, cpu = pbpm::cpuSeconds() - c1;
 
   pbpm::bench::Json j;
   j.str("benchmark", "bench_cpu_step");
