@@ -5,6 +5,23 @@
 namespace pbpm {
 namespace {
 
+// One heavy-data item: `h5:/dataset` with its dimensions and number type.
+void dataItem(std::ostream& o, const std::string& indent, const std::string& h5,
+              const char* dataset, const std::string& dims, const char* numberType) {
+  o << indent << "<DataItem Dimensions=\"" << dims << "\" NumberType=\"" << numberType
+    << "\" Precision=\"8\" Format=\"HDF\">" << h5 << ':' << dataset << "</DataItem>\n";
+}
+
+void attribute(std::ostream& o, const std::string& h5, const char* name, const char* center,
+               const char* dataset, std::size_t count) {
+  o << "        <Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"" << center
+    << "\">\n";
+  dataItem(o, "          ", h5, dataset, std::to_string(count), "Float");
+  o << "        </Attribute>\n";
+}
+
+}  // namespace
+
 std::string xmlEscape(const std::string& s) {
   std::string out;
   for (char c : s) {
@@ -30,23 +47,6 @@ std::string xmlEscape(const std::string& s) {
   }
   return out;
 }
-
-// One heavy-data item: `h5:/dataset` with its dimensions and number type.
-void dataItem(std::ostream& o, const std::string& indent, const std::string& h5,
-              const char* dataset, const std::string& dims, const char* numberType) {
-  o << indent << "<DataItem Dimensions=\"" << dims << "\" NumberType=\"" << numberType
-    << "\" Precision=\"8\" Format=\"HDF\">" << h5 << ':' << dataset << "</DataItem>\n";
-}
-
-void attribute(std::ostream& o, const std::string& h5, const char* name, const char* center,
-               const char* dataset, std::size_t count) {
-  o << "        <Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"" << center
-    << "\">\n";
-  dataItem(o, "          ", h5, dataset, std::to_string(count), "Float");
-  o << "        </Attribute>\n";
-}
-
-}  // namespace
 
 std::string structureXdmf(const Structure& s, const std::string& h5FileName) {
   const std::string h5 = xmlEscape(h5FileName);

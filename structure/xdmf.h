@@ -12,4 +12,7 @@ namespace pbpm {
 // from /bonds/pair; cell fields bond_radius, length0). The bonds grid is left out when M = 0.
 std::string structureXdmf(const Structure& s, const std::string& h5FileName);
 
+// `s` with & < > " ' replaced by their XML entities (file names inside XDMF text and attributes).
+std::string xmlEscape(const std::string& s);
+
 }  // namespace pbpm

@@ -5,24 +5,12 @@
 #include <cstdio>
 #include <sstream>
 
+#include "structure/xdmf.h"
+
 // The text sidecars of results.h5: the .xdmf that ParaView opens and history.csv.
 namespace pbpm {
 
 namespace {
-
-std::string xmlEscape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 void item(std::ostream& o, const std::string& h5, const std::string& path, const std::string& dims, const char* type,
           int precision) {
