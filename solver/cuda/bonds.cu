@@ -31,8 +31,9 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
                                 DeviceBreak* events, StepBlock* block) {
   const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= b.n) return;
+  const std::uint32_t si = load.slot[2 * std::size_t(k)], sj = load.slot[2 * std::size_t(k) + 1];
   if (b.status[k] != kBondIntact) {
-    load.force[k] = load.torqueI[k] = load.torqueJ[k] = zero3<T>();
+    load.force[si] = load.force[sj] = load.torque[si] = load.torque[sj] = zero3<T>();
     return;
   }
   const ParticlePair q = b.pair[k];
@@ -49,14 +50,15 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   const std::uint8_t mode = bondBreakage(par, bondStress(radius, l.normalForce, h));
   if (mode != kBondIntact) {
     b.status[k] = mode;
-    load.force[k] = load.torqueI[k] = load.torqueJ[k] = zero3<T>();
+    load.force[si] = load.force[sj] = load.torque[si] = load.torque[sj] = zero3<T>();
     const unsigned slot = atomicAdd(&block->broken, 1u);
     events[slot] = {k, mode, vec3Cast<double>(p.x[i] + p.x[j]) * 0.5};
     return;
   }
-  load.force[k] = l.forceJ;
-  load.torqueI[k] = l.torqueI;
-  load.torqueJ[k] = l.torqueJ;
+  load.force[si] = -l.forceJ;
+  load.torque[si] = l.torqueI;
+  load.force[sj] = l.forceJ;
+  load.torque[sj] = l.torqueJ;
 }
 
 template <class T>

@@ -121,8 +121,8 @@ private:
   DeviceArray<std::uint16_t> bMaterial_;
   DeviceArray<Vec3<T>> bAxis_, bShear_, bBending_;
   DeviceArray<std::uint8_t> bStatus_;
-  DeviceArray<Vec3<T>> bForce_, bTorqueI_, bTorqueJ_;
-  DeviceArray<std::uint32_t> dBondStart_, dBondEntry_;
+  DeviceArray<Vec3<T>> eForce_, eTorque_;  // bond loads in CSR entry order (cuda::LoadView)
+  DeviceArray<std::uint32_t> dBondStart_, dBondEntry_, dBondSlot_;
 
   DeviceArray<BondParams<T>> dBond_;
   DeviceArray<ContactParams<T>> dParticle_, dWall_;
@@ -161,12 +161,17 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   std::memset(hostBlock_, 0, sizeof(cuda::StepBlock));
   dBondStart_.upload(setup_.bonds.start, stream_);
   dBondEntry_.upload(setup_.bonds.entry, stream_);
+  {
+    std::vector<std::uint32_t> slot(2 * b.size());  // entry of bond b at i: [2 b], at j: [2 b + 1]
+    for (std::size_t e = 0; e < setup_.bonds.entry.size(); ++e) slot[setup_.bonds.entry[e]] = static_cast<std::uint32_t>(e);
+    dBondSlot_.upload(slot, stream_);
+    PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // `slot` is pageable and goes out of scope
+  }
   dBond_.upload(tables_.bond, stream_);
   dParticle_.upload(tables_.particle, stream_);
   dWall_.upload(tables_.wall, stream_);
-  bForce_.resize(b.size());
-  bTorqueI_.resize(b.size());
-  bTorqueJ_.resize(b.size());
+  eForce_.resize(setup_.bonds.entry.size());
+  eTorque_.resize(setup_.bonds.entry.size());
   events_.resize(b.size());
   block_.resize(1);
   block_.zero(stream_);
@@ -345,7 +350,7 @@ template <class T>
 void CudaBackend<T>::forces(T dt, bool kick) {
   const cuda::ParticleView<T> p = particles();
   const cuda::TableView<T> tab = tables();
-  const cuda::LoadView<T> bl{bForce_.data(), bTorqueI_.data(), bTorqueJ_.data()};
+  const cuda::LoadView<T> bl{eForce_.data(), eTorque_.data(), dBondSlot_.data()};
   cuda::launchBondLoads<T>(p, bonds(), bl, tab, dt, events_.data(), block_.data(), stream_);
   const cuda::PairView<T> c = pairs();
   if (setup_.contacts) cuda::launchPairLoads<T>(p, c, tab, dt, stream_);
@@ -449,16 +454,16 @@ double cudaStepBytes(std::size_t n, std::size_t nb, std::size_t entries, std::si
   double bytes = 0;
   // drift: read flags, x v w f t, mass, inertia; write x v w; tracking: xBuild, radius, rBuild.
   bytes += N * (1 + 5 * v3 + 2 * R + 3 * v3) + (tracking ? N * (v3 + 2 * R) : 0.0);
-  // bonds: status, pair, material, radius, rest length, history (read + write), three loads;
-  // x v w of the particles once.
-  bytes += B * (1 + 8 + 2 + 2 * R + 2 * (3 * v3 + R) + 3 * v3) + N * 3 * v3;
+  // bonds: status, pair, material, radius, rest length, history (read + write), the two entry
+  // slots, a force and a torque for each of the two entries; x v w of the particles once.
+  bytes += B * (1 + 8 + 2 + 2 * R + 2 * (3 * v3 + R) + 8 + 4 * v3) + N * 3 * v3;
   // pairs: pair, shear (read + write), three loads; x v w radius mass inertia material once.
   if (contacts) bytes += P * (8 + 2 * v3 + 3 * v3) + N * (3 * v3 + 3 * R + 2);
-  // gather: flags, CSR starts, entries, bond loads once (force + one torque per entry; all three
-  // arrays are read in full), pair CSR + loads, particle data, force/torque/velocity writes, wall
+  // gather: flags, CSR starts, the entry-ordered bond loads (force + torque per entry, read
+  // contiguously), pair CSR + loads, particle data, force/torque/velocity writes, wall
   // history, the reduction scratch (write + read).
   const double fields = 4.0 + 3.0 * double(walls);
-  bytes += N * (1 + 4) + E * 4 + B * 3 * v3;
+  bytes += N * (1 + 4) + E * 2 * v3;
   if (contacts) bytes += N * 8 + P * (4 + 3 * v3);
   bytes += N * (3 * v3 + 3 * R + 2) + N * (2 * v3 + 2 * v3) + N * double(walls) * 2 * v3 + 2 * N * fields * 8;
   // gather's prediction of the next drift: xBuild, rBuild (radius and mass are read above)

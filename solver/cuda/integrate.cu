@@ -93,39 +93,13 @@ __device__ inline Predicted gatherOne(ParticleView<T>& p, std::uint32_t k, const
     return {};
   }
   Vec3<T> f = zero3<T>(), t = zero3<T>();
-  // The loads of a particle's bonds sit at scattered bond indices: issue kBatch of them before the
-  // first use (memory-level parallelism), then add them in CSR order as before, so the sums are
-  // the same bit for bit.
-  constexpr int kBatch = 4;
-  std::uint32_t e = csr.start[k];
+  // The bond kernel left this particle's loads contiguous, in CSR order (LoadView): added in that
+  // order, as the CPU does.
   const std::uint32_t eEnd = csr.start[k + 1];
-  for (; e + kBatch <= eEnd; e += kBatch) {
-    std::uint32_t entry[kBatch];
-    Vec3<T> bf[kBatch], bt[kBatch];
-#pragma unroll
-    for (int u = 0; u < kBatch; ++u) entry[u] = csr.entry[e + u];
-#pragma unroll
-    for (int u = 0; u < kBatch; ++u) {
-      const std::uint32_t bond = entry[u] >> 1;
-      bf[u] = bondLoad.force[bond];
-      bt[u] = (entry[u] & 1u) ? bondLoad.torqueJ[bond] : bondLoad.torqueI[bond];
-    }
-#pragma unroll
-    for (int u = 0; u < kBatch; ++u) {
-      if (entry[u] & 1u) f += bf[u];
-      else f -= bf[u];
-      t += bt[u];
-    }
-  }
-  for (; e < eEnd; ++e) {
-    const std::uint32_t entry = csr.entry[e], bond = entry >> 1;
-    if (entry & 1u) {
-      f += bondLoad.force[bond];
-      t += bondLoad.torqueJ[bond];
-    } else {
-      f -= bondLoad.force[bond];
-      t += bondLoad.torqueI[bond];
-    }
+#pragma unroll 4
+  for (std::uint32_t e = csr.start[k]; e < eEnd; ++e) {
+    f += bondLoad.force[e];
+    t += bondLoad.torque[e];
   }
   if (usePairs) {
     for (std::uint32_t q = pairs.ownedStart[k]; q < pairs.ownedStart[k + 1]; ++q) {

@@ -40,10 +40,14 @@ struct BondView {
   std::uint32_t n;
 };
 
-// Per-bond loads of the current step (force on j; torques on i and j), as the CPU's bondForce_ etc.
+// Bond loads of the current step in CSR entry order: the bond kernel writes each bond's load on particle i to its
+// i-entry and on particle j to its j-entry (slot[2 b], slot[2 b + 1]), so the gather reads each
+// particle's loads contiguously. force[e] is the force on the entry's particle (-F_j for the
+// i-end: f + (-F) is bit for bit f - F, the CPU's operation).
 template <class T>
 struct LoadView {
-  Vec3<T>*force, *torqueI, *torqueJ;
+  Vec3<T>*force, *torque;
+  const std::uint32_t* slot;
 };
 
 // Particle -> bond CSR: entries 2 b + (1 if the particle is the bond's j), as the CPU backend's.
@@ -51,12 +55,18 @@ struct BondCsr {
   const std::uint32_t *start, *entry;
 };
 
+// Per-pair loads of the current step (force on j; torques on i and j), as the CPU's.
+template <class T>
+struct PairLoadView {
+  Vec3<T>*force, *torqueI, *torqueJ;
+};
+
 // The contact pair list (i < j, sorted by (i, j)) in CSR form, with its history and loads.
 template <class T>
 struct PairView {
   const ParticlePair* pair;
   Vec3<T>* shear;
-  LoadView<T> load;
+  PairLoadView<T> load;
   const std::uint32_t *ownedStart, *incomingStart, *incoming;
   std::uint32_t n;
 };
