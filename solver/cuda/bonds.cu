@@ -31,18 +31,22 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
                                 DeviceBreak* events, StepBlock* block) {
   const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= b.n) return;
-  const std::uint32_t si = load.slot[2 * std::size_t(k)], sj = load.slot[2 * std::size_t(k) + 1];
-  if (b.status[k] != kBondIntact) {
-    load.force[si] = load.force[sj] = load.torque[si] = load.torque[sj] = zero3<T>();
+  // All of the bond's own fields are loaded before the first branch and the first dependent load
+  // (the particles), so that their DRAM latencies overlap instead of adding up.
+  const std::uint8_t status = b.status[k];
+  const ParticlePair q = b.pair[k];
+  const std::uint16_t material = b.material[k];
+  const T radius = b.radius[k], restLength = b.restLength[k];
+  BondHistory<T> h{b.axis[k], b.shear[k], b.bending[k], b.torsion[k]};
+  const uint2 slot = reinterpret_cast<const uint2*>(load.slot)[k];  // this bond's i- and j-entries
+  if (status != kBondIntact) {
+    load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
     return;
   }
-  const ParticlePair q = b.pair[k];
   const std::uint32_t i = q.i, j = q.j;
-  const BondParams<T> par = tables.bond[b.material[k]];
+  const BondParams<T> par = tables.bond[material];
   const BondEnds<T> ends{p.x[i], p.x[j], p.v[i], p.v[j], p.w[i], p.w[j]};
-  BondHistory<T> h{b.axis[k], b.shear[k], b.bending[k], b.torsion[k]};
-  const T radius = b.radius[k];
-  const BondLoad<T> l = bondUpdate(par, radius, b.restLength[k], ends, dt, h);
+  const BondLoad<T> l = bondUpdate(par, radius, restLength, ends, dt, h);
   b.axis[k] = h.axis;
   b.shear[k] = h.shearForce;
   b.bending[k] = h.bendingMoment;
@@ -50,15 +54,15 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   const std::uint8_t mode = bondBreakage(par, bondStress(radius, l.normalForce, h));
   if (mode != kBondIntact) {
     b.status[k] = mode;
-    load.force[si] = load.force[sj] = load.torque[si] = load.torque[sj] = zero3<T>();
-    const unsigned slot = atomicAdd(&block->broken, 1u);
-    events[slot] = {k, mode, vec3Cast<double>(p.x[i] + p.x[j]) * 0.5};
+    load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
+    const unsigned e = atomicAdd(&block->broken, 1u);
+    events[e] = {k, mode, vec3Cast<double>(p.x[i] + p.x[j]) * 0.5};
     return;
   }
-  load.force[si] = -l.forceJ;
-  load.torque[si] = l.torqueI;
-  load.force[sj] = l.forceJ;
-  load.torque[sj] = l.torqueJ;
+  load.force[slot.x] = -l.forceJ;
+  load.torque[slot.x] = l.torqueI;
+  load.force[slot.y] = l.forceJ;
+  load.torque[slot.y] = l.torqueJ;
 }
 
 template <class T>

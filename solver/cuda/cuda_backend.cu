@@ -2,14 +2,17 @@
 // launches on one stream, and the host logic that stays on the host (rare particle removals, the
 // neighbour-list sizing, event ordering). See cuda_backend.h and docs/solver-gpu.md.
 //
-// Host synchronisations per step: one after the drift (a 24-byte StepBlock read: particles that
-// left the domain and the largest displacement since the last neighbour build, which decides the
-// rebuild exactly as the CPU does; skipped when the scene has no contacts and no bounded domain),
-// and one at the end (the StepBlock with the step's sums; the break events only if there are any).
+// Host synchronisations per step: one, at the end (the StepBlock with the step's sums, the break
+// count and what the next step's drift measured: particles that leave the domain and the largest
+// displacement since the last neighbour build, which decide the next step's removals and rebuild
+// exactly as the CPU's drift measurement does; the break events only if there are any). The
+// gather performs the next step's drift (cuda::NextDrift) into the second of two position /
+// velocity buffers, so a step is: bond loads, pair loads, gather, final reduction, one copy.
 #include "solver/cuda/cuda_backend.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -69,7 +72,7 @@ private:
   void readBlock();
 
   cuda::ParticleView<T> particles() {
-    return {x_.data(),      v_.data(),    w_.data(),        f_.data(),        t_.data(),
+    return {x_[cur_].data(), v_[cur_].data(), w_[cur_].data(), f_.data(),       t_.data(),
             radius_.data(), mass_.data(), inertia_.data(), material_.data(), flags_.data(),
             static_cast<std::uint32_t>(s_.particles.size())};
   }
@@ -95,7 +98,24 @@ private:
     }
     return ws;
   }
-  double* blockSums() { return reinterpret_cast<double*>(block_.data()); }  // sums is the first member
+  cuda::StepBlock* block() { return block_.data() + blk_; }  // this step's
+  double* blockSums() { return reinterpret_cast<double*>(block()); }  // sums is the first member
+  cuda::NextDrift<T> nextDrift() {
+    const int o = cur_ ^ 1;
+    return {x_[o].data(),
+            v_[o].data(),
+            w_[o].data(),
+            setup_.contacts,
+            nl_.xBuild.data(),
+            nl_.rBuild.data(),
+            setup_.domain.bounded(),
+            vec3Cast<T>(setup_.domain.lo),
+            vec3Cast<T>(setup_.domain.hi),
+            leaving_.data(),
+            T(setup_.dt),
+            T(0.5 * setup_.dt),
+            block()};
+  }
 
   State<T>& s_;
   ModelTables<T> tables_;
@@ -104,14 +124,18 @@ private:
   cudaStream_t stream_ = nullptr;
   cuda::StepBlock* hostBlock_ = nullptr;  // pinned
   std::uint64_t syncs_ = 0;
-  // The next drift as predicted by the last gather (cuda::StepBlock): with it the step decides the
-  // neighbour rebuild and domain exits before the drift runs, so one host copy per step suffices.
+  // What the last gather's drift of the next step measured (cuda::StepBlock): with it the step
+  // decides the domain exits and the neighbour rebuild, so one host copy per step suffices.
   unsigned long long nextDisp2Bits_ = 0, nextGrowthBits_ = 0;
   unsigned nextLeaving_ = 0;
-  bool stepped_ = false;  // finish() follows a drift (step(), not prime())
-  bool tracked_ = false;  // the step's drift measured the displacement (checked against the prediction)
+  bool nextValid_ = false;  // x_/v_/w_[cur_ ^ 1] hold the next drift (false after an upload)
+  int cur_ = 0;             // the buffers of the current (full-step) state
+  int blk_ = 0;             // this step's StepBlock (block_ has two, alternated)
+  // Gather order (PELLETBPM_CUDA_GATHER_ORDER=forward|reverse, default reverse; bench/NOTES.md).
+  bool reverseGather_ = true;
 
-  DeviceArray<Vec3<T>> x_, v_, w_, f_, t_;
+  DeviceArray<Vec3<T>> x_[2], v_[2], w_[2];
+  DeviceArray<Vec3<T>> f_, t_;
   DeviceArray<T> radius_, mass_, inertia_;
   DeviceArray<std::uint16_t> material_;
   DeviceArray<std::uint8_t> flags_;
@@ -135,7 +159,7 @@ private:
 
   DeviceArray<std::uint8_t> leaving_;
   DeviceArray<std::uint32_t> removedIdx_;
-  DeviceArray<double> scratch_, partial_, energyOut_;
+  DeviceArray<double> scratch_, partial_, gatherPartial_, energyOut_;
   DeviceArray<cuda::StepBlock> block_;
   DeviceArray<cuda::DeviceBreak> events_;
   std::vector<cuda::DeviceBreak> hostEvents_;
@@ -173,8 +197,14 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   eForce_.resize(setup_.bonds.entry.size());
   eTorque_.resize(setup_.bonds.entry.size());
   events_.resize(b.size());
-  block_.resize(1);
+  block_.resize(2);
   block_.zero(stream_);
+  if (const char* order = std::getenv("PELLETBPM_CUDA_GATHER_ORDER")) {
+    const std::string o = order;
+    if (o != "forward" && o != "reverse")
+      throw std::runtime_error("PELLETBPM_CUDA_GATHER_ORDER: expected forward or reverse, got '" + o + "'");
+    reverseGather_ = o == "reverse";
+  }
   partial_.resize(std::size_t(cuda::kReduceChunks) * cuda::kSumFields);
   energyOut_.resize(5);
   upload();
@@ -193,9 +223,13 @@ template <class T>
 void CudaBackend<T>::upload() {
   const ParticleArrays<T>& p = s_.particles;
   const BondArrays<T>& b = s_.bonds;
-  x_.upload(p.position, stream_);
-  v_.upload(p.velocity, stream_);
-  w_.upload(p.angularVelocity, stream_);
+  x_[cur_].upload(p.position, stream_);
+  v_[cur_].upload(p.velocity, stream_);
+  w_[cur_].upload(p.angularVelocity, stream_);
+  x_[cur_ ^ 1].resize(p.size());
+  v_[cur_ ^ 1].resize(p.size());
+  w_[cur_ ^ 1].resize(p.size());
+  nextValid_ = false;
   f_.upload(p.force, stream_);
   t_.upload(p.torque, stream_);
   radius_.upload(p.radius, stream_);
@@ -232,9 +266,9 @@ template <class T>
 void CudaBackend<T>::syncToHost() {
   ParticleArrays<T>& p = s_.particles;
   BondArrays<T>& b = s_.bonds;
-  x_.download(p.position, stream_);
-  v_.download(p.velocity, stream_);
-  w_.download(p.angularVelocity, stream_);
+  x_[cur_].download(p.position, stream_);
+  v_[cur_].download(p.velocity, stream_);
+  w_[cur_].download(p.angularVelocity, stream_);
   f_.download(p.force, stream_);
   t_.download(p.torque, stream_);
   flags_.download(p.flags, stream_);
@@ -250,7 +284,7 @@ void CudaBackend<T>::syncToHost() {
 
 template <class T>
 void CudaBackend<T>::readBlock() {
-  PBPM_CUDA_CHECK(cudaMemcpyAsync(hostBlock_, block_.data(), sizeof(cuda::StepBlock), cudaMemcpyDeviceToHost, stream_));
+  PBPM_CUDA_CHECK(cudaMemcpyAsync(hostBlock_, block(), sizeof(cuda::StepBlock), cudaMemcpyDeviceToHost, stream_));
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));
   ++syncs_;
 }
@@ -262,7 +296,8 @@ void CudaBackend<T>::prime(StepStats& out) {
   moveWalls(s_, setup_);
   out.neighboursRebuilt = setup_.contacts && rebuildRequested_;
   if (out.neighboursRebuilt) rebuild();
-  block_.zero(stream_);
+  block_.zero(stream_);  // both blocks
+  blk_ = 0;
   forces(T(0), false);
   finish(out);
 }
@@ -272,24 +307,20 @@ void CudaBackend<T>::step(StepStats& out) {
   out.broken.clear();
   out.removed.clear();
   out.neighboursRebuilt = false;
-  const T dt = T(setup_.dt), half = T(0.5 * setup_.dt);
-  const bool bounded = setup_.domain.bounded();
-  // The drift still measures the displacement (a few MB of reads): finish() checks it against the
-  // prediction the decision below was taken on.
-  const bool track = setup_.contacts && !rebuildRequested_;
-  stepped_ = true;
-  tracked_ = track;
-  block_.zero(stream_);
-  cuda::launchDrift<T>(particles(), setup_.gravity, dt, half, tables_.damping, bounded,
-                       vec3Cast<T>(setup_.domain.lo), vec3Cast<T>(setup_.domain.hi), track, nl_.xBuild.data(), nl_.rBuild.data(), leaving_.data(),
-                       block_.data(), stream_);
+  blk_ ^= 1;  // zeroed by the last step's final reduction
+  if (!nextValid_) {
+    // First step after an upload without prime(): the drift runs on its own and is measured here.
+    cuda::launchDrift<T>(particles(), setup_.gravity, tables_.damping, nextDrift(), stream_);
+    readBlock();
+    nextDisp2Bits_ = hostBlock_->maxDisp2Bits;
+    nextGrowthBits_ = hostBlock_->maxGrowthBits;
+    nextLeaving_ = hostBlock_->leaving;
+  }
+  cur_ ^= 1;  // the drifted state (x at the new time, half-step velocities)
   s_.time += setup_.dt;
   ++s_.step;
   moveWalls(s_, setup_);
-  if (bounded && nextLeaving_) {  // rare: particles leave the domain in this drift
-    readBlock();
-    if (hostBlock_->leaving) removeLeaving(out);
-  }
+  if (setup_.domain.bounded() && nextLeaving_) removeLeaving(out);  // rare: particles left the domain
   double maxDisp2 = 0, maxGrowth = 0;
   std::memcpy(&maxDisp2, &nextDisp2Bits_, sizeof(double));
   std::memcpy(&maxGrowth, &nextGrowthBits_, sizeof(double));
@@ -297,7 +328,7 @@ void CudaBackend<T>::step(StepStats& out) {
     rebuild();
     out.neighboursRebuilt = true;
   }
-  forces(dt, true);
+  forces(T(setup_.dt), true);
   finish(out);
 }
 
@@ -305,7 +336,7 @@ void CudaBackend<T>::step(StepStats& out) {
 template <class T>
 void CudaBackend<T>::removeLeaving(StepStats& out) {
   leaving_.download(hLeaving_, stream_);
-  x_.download(hX_, stream_);
+  x_[cur_].download(hX_, stream_);
   bStatus_.download(hStatus_, stream_);
   const BondArrays<T>& b = s_.bonds;
   std::vector<std::uint32_t> idx;
@@ -351,40 +382,25 @@ void CudaBackend<T>::forces(T dt, bool kick) {
   const cuda::ParticleView<T> p = particles();
   const cuda::TableView<T> tab = tables();
   const cuda::LoadView<T> bl{eForce_.data(), eTorque_.data(), dBondSlot_.data()};
-  cuda::launchBondLoads<T>(p, bonds(), bl, tab, dt, events_.data(), block_.data(), stream_);
+  cuda::launchBondLoads<T>(p, bonds(), bl, tab, dt, events_.data(), block(), stream_);
   const cuda::PairView<T> c = pairs();
   if (setup_.contacts) cuda::launchPairLoads<T>(p, c, tab, dt, stream_);
   const cuda::WallSet<T> ws = walls();
-  scratch_.resize(std::size_t(cuda::kSumWall + 3 * ws.count) * p.n);
-  const cuda::DriftPrediction<T> next{setup_.contacts,
-                                      nl_.xBuild.data(),
-                                      nl_.rBuild.data(),
-                                      setup_.domain.bounded(),
-                                      vec3Cast<T>(setup_.domain.lo),
-                                      vec3Cast<T>(setup_.domain.hi),
-                                      T(setup_.dt),
-                                      T(0.5 * setup_.dt),
-                                      block_.data()};
+  gatherPartial_.resize(std::size_t(cuda::kSumWall + 3 * ws.count) * cuda::gatherBlocks(p.n));
   cuda::launchGather<T>(p, {dBondStart_.data(), dBondEntry_.data()}, bl, c, setup_.contacts, ws, wallShear_.data(),
-                        tab, setup_.gravity, dt, T(0.5 * setup_.dt), kick, next, scratch_.data(), stream_);
+                        tab, setup_.gravity, dt, T(0.5 * setup_.dt), kick, reverseGather_, nextDrift(),
+                        gatherPartial_.data(), stream_);
+  nextValid_ = true;
 }
 
 template <class T>
 void CudaBackend<T>::finish(StepStats& out) {
   const std::size_t walls = s_.walls.size();
   const int fields = cuda::kSumWall + 3 * static_cast<int>(walls);
-  cuda::launchReduce(scratch_.data(), fields, static_cast<std::uint32_t>(s_.particles.size()), cuda::kSumMotion,
-                     partial_.data(), blockSums(), stream_);
+  cuda::launchReducePartials(gatherPartial_.data(), fields, cuda::gatherBlocks(static_cast<std::uint32_t>(s_.particles.size())),
+                             cuda::kSumMotion, blockSums(), block_.data() + (blk_ ^ 1), stream_);
   readBlock();
   const cuda::StepBlock& r = *hostBlock_;
-  // The decisions of this step were taken on the last step's prediction; the drift's own
-  // measurement must equal it (same operations, same values; a mismatch is a bug, not physics).
-  if (stepped_ && tracked_ && (r.maxDisp2Bits != nextDisp2Bits_ || r.maxGrowthBits != nextGrowthBits_))
-    throw std::logic_error("CUDA backend: the drift's displacement differs from the gather's prediction");
-  if (stepped_ && setup_.domain.bounded() && r.leaving != nextLeaving_)
-    throw std::logic_error("CUDA backend: " + std::to_string(r.leaving) + " particles left the domain, " +
-                           std::to_string(nextLeaving_) + " predicted");
-  stepped_ = tracked_ = false;
   nextDisp2Bits_ = r.nextDisp2Bits;
   nextGrowthBits_ = r.nextGrowthBits;
   nextLeaving_ = r.nextLeaving;
@@ -452,21 +468,19 @@ double cudaStepBytes(std::size_t n, std::size_t nb, std::size_t entries, std::si
   const double N = double(n), B = double(nb), E = double(entries), P = contacts ? double(np) : 0.0, R = double(r);
   const double v3 = 3 * R;
   double bytes = 0;
-  // drift: read flags, x v w f t, mass, inertia; write x v w; tracking: xBuild, radius, rBuild.
-  bytes += N * (1 + 5 * v3 + 2 * R + 3 * v3) + (tracking ? N * (v3 + 2 * R) : 0.0);
+  // (no drift pass: the gather performs the next step's drift, below)
   // bonds: status, pair, material, radius, rest length, history (read + write), the two entry
   // slots, a force and a torque for each of the two entries; x v w of the particles once.
   bytes += B * (1 + 8 + 2 + 2 * R + 2 * (3 * v3 + R) + 8 + 4 * v3) + N * 3 * v3;
   // pairs: pair, shear (read + write), three loads; x v w radius mass inertia material once.
   if (contacts) bytes += P * (8 + 2 * v3 + 3 * v3) + N * (3 * v3 + 3 * R + 2);
   // gather: flags, CSR starts, the entry-ordered bond loads (force + torque per entry, read
-  // contiguously), pair CSR + loads, particle data, force/torque/velocity writes, wall
-  // history, the reduction scratch (write + read).
-  const double fields = 4.0 + 3.0 * double(walls);
+  // contiguously), pair CSR + loads, particle data, force/torque/velocity writes, the next
+  // drift's x v w, wall history (read + write); the block partial sums are negligible.
   bytes += N * (1 + 4) + E * 2 * v3;
   if (contacts) bytes += N * 8 + P * (4 + 3 * v3);
-  bytes += N * (3 * v3 + 3 * R + 2) + N * (2 * v3 + 2 * v3) + N * double(walls) * 2 * v3 + 2 * N * fields * 8;
-  // gather's prediction of the next drift: xBuild, rBuild (radius and mass are read above)
+  bytes += N * (3 * v3 + 3 * R + 2) + N * (4 * v3 + 3 * v3) + N * double(walls) * 2 * v3;
+  // the next drift's neighbour-list tracking: xBuild, rBuild
   if (tracking) bytes += N * (v3 + R);
   return bytes;
 }

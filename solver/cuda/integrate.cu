@@ -23,56 +23,68 @@ __device__ inline void atomicMaxNonNegative(unsigned long long* where, double v)
   if (v > 0.0) atomicMax(where, static_cast<unsigned long long>(__double_as_longlong(v)));
 }
 
+// Stand-alone drift from p's buffers into next's (CpuBackend::step's first half kick and x + v dt).
 template <class T>
-__global__ void driftKernel(ParticleView<T> p, Vec3<T> gravity, T dt, T half, DampingParams<T> damping, bool bounded,
-                            Vec3<T> lo, Vec3<T> hi, bool track, const Vec3<T>* xBuild, const T* rBuild,
-                            std::uint8_t* leaving, StepBlock* block) {
+__global__ void driftKernel(ParticleView<T> p, Vec3<T> gravity, DampingParams<T> damping, NextDrift<T> next) {
   const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   double disp2 = 0.0, growth = 0.0;
-  if (k < p.n && (p.flags[k] & kParticleActive)) {
-    if (!(p.flags[k] & kParticlePrescribed)) {
-      p.v[k] = halfKick(p.v[k], p.f[k] + gravity * p.mass[k], T(1) / p.mass[k], half, damping, false);
-      p.w[k] = halfKick(p.w[k], p.t[k], T(1) / p.inertia[k], half, damping, false);
+  if (k < p.n) {
+    Vec3<T> x = p.x[k], v = p.v[k], w = p.w[k];
+    if (p.flags[k] & kParticleActive) {
+      if (!(p.flags[k] & kParticlePrescribed)) {
+        v = halfKick(v, p.f[k] + gravity * p.mass[k], T(1) / p.mass[k], next.half, damping, false);
+        w = halfKick(w, p.t[k], T(1) / p.inertia[k], next.half, damping, false);
+      }
+      x = x + v * next.dt;
+      if (next.bounded && !(x.x >= next.lo.x && x.x <= next.hi.x && x.y >= next.lo.y && x.y <= next.hi.y &&
+                            x.z >= next.lo.z && x.z <= next.hi.z)) {
+        next.leaving[k] = 1;
+        atomicAdd(&next.block->leaving, 1u);
+      }
+      if (next.track) {
+        disp2 = double(norm2(x - next.xBuild[k]));
+        growth = fmax(0.0, double(p.radius[k] - next.rBuild[k]));
+      }
     }
-    const Vec3<T> x = p.x[k] + p.v[k] * dt;
-    p.x[k] = x;
-    if (bounded && !(x.x >= lo.x && x.x <= hi.x && x.y >= lo.y && x.y <= hi.y && x.z >= lo.z && x.z <= hi.z)) {
-      leaving[k] = 1;
-      atomicAdd(&block->leaving, 1u);
-    }
-    if (track) {
-      disp2 = double(norm2(x - xBuild[k]));
-      growth = fmax(0.0, double(p.radius[k] - rBuild[k]));
-    }
+    next.x[k] = x;
+    next.v[k] = v;
+    next.w[k] = w;
   }
-  if (!track) return;  // uniform over the grid: the whole warp leaves together
+  if (!next.track) return;  // uniform over the grid: the whole warp leaves together
   disp2 = warpMax(disp2);
   growth = warpMax(growth);
   if ((threadIdx.x & 31u) == 0) {
-    atomicMaxNonNegative(&block->maxDisp2Bits, disp2);
-    atomicMaxNonNegative(&block->maxGrowthBits, growth);
+    atomicMaxNonNegative(&next.block->maxDisp2Bits, disp2);
+    atomicMaxNonNegative(&next.block->maxGrowthBits, growth);
   }
 }
 
-// The next drift of particle k (driftKernel's operations on the values this gather leaves):
-// squared displacement from the neighbour-list build, radius growth, and whether it leaves the
-// domain.
+// What the next drift of a particle measured (see StepBlock).
 struct Predicted {
   double disp2 = 0.0, growth = 0.0;
   unsigned leaving = 0;
 };
 
+// The next step's drift of particle k from its full-step v, w and this step's force and torque:
+// driftKernel's operations on the same values, written to next's buffers.
 template <class T>
-__device__ inline Predicted predictDrift(const ParticleView<T>& p, std::uint32_t k, Vec3<T> v, Vec3<T> force,
-                                         Vec3<T> weight, const TableView<T>& tables, bool prescribed,
-                                         const DriftPrediction<T>& next) {
+__device__ inline Predicted nextDrift(const ParticleView<T>& p, std::uint32_t k, Vec3<T> v, Vec3<T> w, Vec3<T> force,
+                                      Vec3<T> torque, Vec3<T> weight, const TableView<T>& tables, bool prescribed,
+                                      const NextDrift<T>& next) {
   Predicted r;
-  if (!next.track && !next.bounded) return r;
-  if (!prescribed) v = halfKick(v, force + weight, T(1) / p.mass[k], next.half, tables.damping, false);
+  if (!prescribed) {
+    v = halfKick(v, force + weight, T(1) / p.mass[k], next.half, tables.damping, false);
+    w = halfKick(w, torque, T(1) / p.inertia[k], next.half, tables.damping, false);
+  }
   const Vec3<T> x = p.x[k] + v * next.dt;
+  next.x[k] = x;
+  next.v[k] = v;
+  next.w[k] = w;
   if (next.bounded && !(x.x >= next.lo.x && x.x <= next.hi.x && x.y >= next.lo.y && x.y <= next.hi.y &&
-                        x.z >= next.lo.z && x.z <= next.hi.z))
+                        x.z >= next.lo.z && x.z <= next.hi.z)) {
     r.leaving = 1;
+    next.leaving[k] = 1;
+  }
   if (next.track) {
     r.disp2 = double(norm2(x - next.xBuild[k]));
     r.growth = fmax(0.0, double(p.radius[k] - next.rBuild[k]));
@@ -80,17 +92,26 @@ __device__ inline Predicted predictDrift(const ParticleView<T>& p, std::uint32_t
   return r;
 }
 
+// The per-particle terms of the step's sums (kSumKinetic .. kSumMotion; the wall forces go to the
+// caller's array) and the next drift's measurements.
+struct Gathered {
+  double kinetic = 0.0, rotational = 0.0, power = 0.0, motion = 0.0;
+  Predicted next;
+};
+
 template <class T>
-__device__ inline Predicted gatherOne(ParticleView<T>& p, std::uint32_t k, const BondCsr& csr, const LoadView<T>& bondLoad,
-                                      const PairView<T>& pairs, bool usePairs, const WallSet<T>& walls,
-                                      Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt, T half,
-                                      bool kick, const DriftPrediction<T>& next, double* scratch) {
-  const std::size_t n = p.n;
+__device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const BondCsr& csr, const LoadView<T>& bondLoad,
+                                     const PairView<T>& pairs, bool usePairs, const WallSet<T>& walls,
+                                     Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt, T half,
+                                     bool kick, const NextDrift<T>& next, double* wallForce) {
   const int nw = walls.count;
-  double* out = scratch + k;
-  if (!(p.flags[k] & kParticleActive)) {
-    for (int f = 0; f < kSumWall + 3 * nw; ++f) out[f * n] = 0.0;
-    return {};
+  Gathered g;
+  if (!(p.flags[k] & kParticleActive)) {  // a removed particle stays where it left, at rest
+    next.x[k] = p.x[k];
+    next.v[k] = p.v[k];
+    next.w[k] = p.w[k];
+    for (int f = 0; f < 3 * nw; ++f) wallForce[f] = 0.0;
+    return g;
   }
   Vec3<T> f = zero3<T>(), t = zero3<T>();
   // The bond kernel left this particle's loads contiguous, in CSR order (LoadView): added in that
@@ -121,20 +142,18 @@ __device__ inline Predicted gatherOne(ParticleView<T>& p, std::uint32_t k, const
       wallShear[std::size_t(k) * nw + w] = shear;
       f += load.force;
       t += load.torque;
-      out[(kSumWall + 3 * w + 0) * n] = -double(load.force.x);
-      out[(kSumWall + 3 * w + 1) * n] = -double(load.force.y);
-      out[(kSumWall + 3 * w + 2) * n] = -double(load.force.z);
+      wallForce[3 * w + 0] = -double(load.force.x);
+      wallForce[3 * w + 1] = -double(load.force.y);
+      wallForce[3 * w + 2] = -double(load.force.z);
     }
   }
   p.f[k] = f;
   p.t[k] = t;
   const Vec3<T> weight = gravity * p.mass[k];
   if (p.flags[k] & kParticlePrescribed) {
-    out[kSumKinetic * n] = 0.0;
-    out[kSumRotational * n] = 0.0;
-    out[kSumPower * n] = fabs(double(dot(f, p.v[k]) + dot(t, p.w[k])));
-    out[kSumMotion * n] = 0.0;
-    return predictDrift(p, k, p.v[k], f, weight, tables, true, next);
+    g.power = fabs(double(dot(f, p.v[k]) + dot(t, p.w[k])));
+    g.next = nextDrift(p, k, p.v[k], p.w[k], f, t, weight, tables, true, next);
+    return g;
   }
   Vec3<T> v = p.v[k], om = p.w[k];
   if (kick) {
@@ -144,26 +163,56 @@ __device__ inline Predicted gatherOne(ParticleView<T>& p, std::uint32_t k, const
     p.w[k] = om;
   }
   const double rot = 0.5 * double(p.inertia[k]) * double(norm2(om));
-  out[kSumKinetic * n] = 0.5 * double(p.mass[k]) * double(norm2(v)) + rot;
-  out[kSumRotational * n] = rot;
-  out[kSumPower * n] = fabs(double(dot(weight, v)));
-  out[kSumMotion * n] = double(norm2(v)) / (double(p.radius[k]) * double(p.radius[k]));
-  return predictDrift(p, k, v, f, weight, tables, false, next);
+  g.kinetic = 0.5 * double(p.mass[k]) * double(norm2(v)) + rot;
+  g.rotational = rot;
+  g.power = fabs(double(dot(weight, v)));
+  g.motion = double(norm2(v)) / (double(p.radius[k]) * double(p.radius[k]));
+  g.next = nextDrift(p, k, v, om, f, t, weight, tables, false, next);
+  return g;
+}
+
+__device__ inline double warpSum(double v) {
+  for (int o = 16; o > 0; o >>= 1) v += __shfl_down_sync(0xffffffffu, v, o);
+  return v;
+}
+
+constexpr int kWarps = kThreads / 32;
+
+// One field of the block's partial sums: a fixed shuffle tree per warp, then the warps in order.
+__device__ inline void blockField(double v, int field, bool isMax, double (*sh)[kWarps]) {
+  v = isMax ? warpMax(v) : warpSum(v);
+  if ((threadIdx.x & 31u) == 0) sh[field][threadIdx.x >> 5] = v;
 }
 
 template <class T>
 __global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoad, PairView<T> pairs, bool usePairs,
                              WallSet<T> walls, Vec3<T>* wallShear, TableView<T> tables, Vec3<T> gravity, T dt, T half,
-                             bool kick, DriftPrediction<T> next, double* scratch) {
-  const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  Predicted r;
-  if (k < p.n)
-    r = gatherOne(p, k, csr, bondLoad, pairs, usePairs, walls, wallShear, tables, gravity, dt, half, kick, next,
-                  scratch);
-  if (!next.track && !next.bounded) return;  // uniform over the grid: the whole warp leaves together
-  // every lane of the warp gets here (the early exits are inside gatherOne)
-  const double disp2 = warpMax(r.disp2), growth = warpMax(r.growth);
-  const unsigned leaving = __reduce_add_sync(0xffffffffu, r.leaving);
+                             bool kick, bool reverse, NextDrift<T> next, double* partial) {
+  const std::uint32_t idx = blockIdx.x * blockDim.x + threadIdx.x;
+  const bool inRange = idx < p.n;
+  Gathered g;
+  double wallForce[3 * kMaxWalls];
+  if (inRange)
+    g = gatherOne(p, reverse ? p.n - 1 - idx : idx, csr, bondLoad, pairs, usePairs, walls, wallShear, tables, gravity,
+                  dt, half, kick, next, wallForce);
+  // every lane of the block gets here: the block's partial sums, field by field
+  __shared__ double sh[kSumFields][kWarps];
+  blockField(g.kinetic, kSumKinetic, false, sh);
+  blockField(g.rotational, kSumRotational, false, sh);
+  blockField(g.power, kSumPower, false, sh);
+  blockField(g.motion, kSumMotion, true, sh);
+  for (int f = 0; f < 3 * walls.count; ++f) blockField(inRange ? wallForce[f] : 0.0, kSumWall + f, false, sh);
+  __syncthreads();
+  const int fields = kSumWall + 3 * walls.count;
+  if (int(threadIdx.x) < fields) {
+    const int f = threadIdx.x;
+    double acc = sh[f][0];
+    for (int w = 1; w < kWarps; ++w) acc = f == kSumMotion ? fmax(acc, sh[f][w]) : acc + sh[f][w];
+    partial[std::size_t(f) * gridDim.x + blockIdx.x] = acc;
+  }
+  if (!next.track && !next.bounded) return;
+  const double disp2 = warpMax(g.next.disp2), growth = warpMax(g.next.growth);
+  const unsigned leaving = __reduce_add_sync(0xffffffffu, g.next.leaving);
   if ((threadIdx.x & 31u) == 0) {
     atomicMaxNonNegative(&next.block->nextDisp2Bits, disp2);
     atomicMaxNonNegative(&next.block->nextGrowthBits, growth);
@@ -239,25 +288,47 @@ __global__ void reduceStage2(const double* partial, int maxField, double* out) {
   if (threadIdx.x == 0) out[field] = sh[0];
 }
 
+__global__ void reducePartials(const double* partial, unsigned blocks, int maxField, double* out, StepBlock* clear) {
+  __shared__ double sh[kThreads];
+  const int field = blockIdx.x;
+  const bool isMax = field == maxField;
+  const double* col = partial + std::size_t(field) * blocks;
+  double acc = 0.0;
+  for (unsigned b = threadIdx.x; b < blocks; b += kThreads) acc = combine(acc, col[b], isMax);
+  sh[threadIdx.x] = acc;
+  __syncthreads();
+  for (unsigned s = kThreads / 2; s > 0; s >>= 1) {
+    if (threadIdx.x < s) sh[threadIdx.x] = combine(sh[threadIdx.x], sh[threadIdx.x + s], isMax);
+    __syncthreads();
+  }
+  if (threadIdx.x == 0) out[field] = sh[0];
+  if (clear && field == 0 && threadIdx.x == 0) *clear = StepBlock{};
+}
+
 }  // namespace
 
 template <class T>
-void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, T dt, T half, DampingParams<T> damping, bool bounded,
-                 Vec3<T> lo, Vec3<T> hi, bool track, const Vec3<T>* xBuild, const T* rBuild, std::uint8_t* leaving,
-                 StepBlock* block, cudaStream_t s) {
+void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, DampingParams<T> damping, const NextDrift<T>& next,
+                 cudaStream_t s) {
   if (p.n == 0) return;
-  driftKernel<T><<<blocksFor(p.n, kThreads), kThreads, 0, s>>>(p, gravity, dt, half, damping, bounded, lo, hi, track,
-                                                               xBuild, rBuild, leaving, block);
+  driftKernel<T><<<blocksFor(p.n, kThreads), kThreads, 0, s>>>(p, gravity, damping, next);
   PBPM_CUDA_LAUNCHED();
 }
 
 template <class T>
 void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, const PairView<T>& pairs, bool usePairs,
                   const WallSet<T>& walls, Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt,
-                  T half, bool kick, const DriftPrediction<T>& next, double* scratch, cudaStream_t s) {
+                  T half, bool kick, bool reverse, const NextDrift<T>& next, double* partial, cudaStream_t s) {
   if (p.n == 0) return;
-  gatherKernel<T><<<blocksFor(p.n, kThreads), kThreads, 0, s>>>(p, csr, bondLoad, pairs, usePairs, walls, wallShear,
-                                                                tables, gravity, dt, half, kick, next, scratch);
+  gatherKernel<T><<<gatherBlocks(p.n), kThreads, 0, s>>>(p, csr, bondLoad, pairs, usePairs, walls, wallShear, tables,
+                                                         gravity, dt, half, kick, reverse, next, partial);
+  PBPM_CUDA_LAUNCHED();
+}
+
+void launchReducePartials(const double* partial, int fields, unsigned blocks, int maxField, double* out,
+                          StepBlock* clear, cudaStream_t s) {
+  if (fields == 0) return;
+  reducePartials<<<fields, kThreads, 0, s>>>(partial, blocks, maxField, out, clear);
   PBPM_CUDA_LAUNCHED();
 }
 
@@ -290,11 +361,11 @@ void launchReduce(const double* scratch, int fields, std::uint32_t n, int maxFie
 }
 
 #define PBPM_INSTANTIATE(T)                                                                                          \
-  template void launchDrift<T>(const ParticleView<T>&, Vec3<T>, T, T, DampingParams<T>, bool, Vec3<T>, Vec3<T>,      \
-                               bool, const Vec3<T>*, const T*, std::uint8_t*, StepBlock*, cudaStream_t);             \
+  template void launchDrift<T>(const ParticleView<T>&, Vec3<T>, DampingParams<T>, const NextDrift<T>&,               \
+                               cudaStream_t);                                                                        \
   template void launchGather<T>(const ParticleView<T>&, BondCsr, LoadView<T>, const PairView<T>&, bool,              \
-                                const WallSet<T>&, Vec3<T>*, const TableView<T>&, Vec3<T>, T, T, bool,               \
-                                const DriftPrediction<T>&, double*, cudaStream_t);                                   \
+                                const WallSet<T>&, Vec3<T>*, const TableView<T>&, Vec3<T>, T, T, bool, bool,         \
+                                const NextDrift<T>&, double*, cudaStream_t);                                         \
   template void launchClearRemoved<T>(const ParticleView<T>&, const std::uint32_t*, std::uint32_t, cudaStream_t);    \
   template void launchParticleEnergy<T>(const ParticleView<T>&, const WallSet<T>&, const Vec3<T>*,                   \
                                         const TableView<T>&, double*, cudaStream_t);

@@ -94,9 +94,11 @@ inline constexpr int kSumFields = 4 + 3 * kMaxWalls;
 
 // What comes back to the host after a step (one copy). Max fields are non-negative doubles kept as
 // their bit patterns, so an integer atomicMax gives the exact maximum (order-independent).
-// maxDisp2Bits/maxGrowthBits/leaving: measured by this step's drift; next*: predicted by the gather
-// kernel for the next step's drift (the same operations on the same values, so the same numbers),
-// which lets the host decide the neighbour rebuild before that drift without a second copy.
+// maxDisp2Bits/maxGrowthBits/leaving: measured by a stand-alone drift (the first step after an
+// upload); next*: measured by the gather, which performs the next step's drift itself (NextDrift),
+// so that the host decides the neighbour rebuild and domain exits of the next step from this one
+// copy. The backend keeps two blocks and alternates them; the final reduction of a step zeroes
+// the other one for the next step (no memset per step).
 struct StepBlock {
   double sums[kSumFields];
   unsigned long long maxDisp2Bits, maxGrowthBits;
@@ -104,14 +106,19 @@ struct StepBlock {
   unsigned int leaving, broken, nextLeaving;
 };
 
-// What the gather kernel needs to predict the next drift (see StepBlock).
+// The drift of the next step, performed by the gather kernel right after the second half kick
+// (the same operations, in the same order, as driftKernel and CpuBackend::step, so the same
+// numbers): first half kick of v and w and x + v dt, written to the other of the two position /
+// velocity buffers (the current ones keep the full-step state that the host reads).
 template <class T>
-struct DriftPrediction {
+struct NextDrift {
+  Vec3<T>*x, *v, *w;          // the next step's buffers
   bool track;                 // neighbour-list displacement and radius growth since the build
   const Vec3<T>* xBuild;
   const T* rBuild;
-  bool bounded;               // domain exits
+  bool bounded;               // domain exits: flagged in leaving[], counted in the block
   Vec3<T> lo, hi;
+  std::uint8_t* leaving;
   T dt, half;                 // the step's dt and dt/2 (also in prime(), whose force pass has dt = 0)
   StepBlock* block;
 };
@@ -123,14 +130,23 @@ struct DeviceBreak {
 };
 
 // integrate.cu
+// Stand-alone drift (first step after an upload): from p's buffers into next's, measuring into
+// next.block's maxDisp2Bits / maxGrowthBits / leaving.
 template <class T>
-void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, T dt, T half, DampingParams<T> damping, bool bounded,
-                 Vec3<T> lo, Vec3<T> hi, bool track, const Vec3<T>* xBuild, const T* rBuild, std::uint8_t* leaving,
-                 StepBlock* block, cudaStream_t s);
+void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, DampingParams<T> damping, const NextDrift<T>& next,
+                 cudaStream_t s);
+// Gather + walls + second half kick + the next step's drift; reverse: particles in descending
+// order (the bond kernel wrote the loads of the last particles last: they are still in L2).
+// Block b writes its partial sums of the step's fields to partial[field * gatherBlocks(n) + b].
+inline unsigned gatherBlocks(std::uint32_t n) { return static_cast<unsigned>((std::size_t(n) + kThreads - 1) / kThreads); }
 template <class T>
 void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, const PairView<T>& pairs, bool usePairs,
                   const WallSet<T>& walls, Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt,
-                  T half, bool kick, const DriftPrediction<T>& next, double* scratch, cudaStream_t s);
+                  T half, bool kick, bool reverse, const NextDrift<T>& next, double* partial, cudaStream_t s);
+// Second stage of the gather's sums: out[f] = sum (max for maxField) of partial[f * blocks + b]
+// over b, in a fixed order; zeroes *clear (the other StepBlock) for the next step.
+void launchReducePartials(const double* partial, int fields, unsigned blocks, int maxField, double* out,
+                          StepBlock* clear, cudaStream_t s);
 template <class T>
 void launchClearRemoved(const ParticleView<T>& p, const std::uint32_t* idx, std::uint32_t count, cudaStream_t s);
 template <class T>
