@@ -158,7 +158,7 @@ void Simulation<T>::restore(const State<T>& saved, const RunLog& log) {
                           p.flags.size()})
     requireSize(got, n, "particle arrays");
   const BondArrays<T>& b = saved.bonds;
-  for (std::size_t got : {b.pair.size(), b.radius.size(), b.restLength.size(), b.material.size(), b.axis.size(),
+  for (std::size_t got : {b.pair.size(), b.radius.size(), b.restLength.size(), b.material.size(),
                           b.shearForce.size(), b.bendingMoment.size(), b.torsionMoment.size(), b.status.size()})
     requireSize(got, m, "bond arrays");
   requireSize(saved.walls.size(), w, "walls");
@@ -181,7 +181,6 @@ void Simulation<T>::restore(const State<T>& saved, const RunLog& log) {
     q.force = p.force;
     q.torque = p.torque;
     BondArrays<T>& c = state_.bonds;
-    c.axis = b.axis;
     c.shearForce = b.shearForce;
     c.bendingMoment = b.bendingMoment;
     c.torsionMoment = b.torsionMoment;

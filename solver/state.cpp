@@ -39,7 +39,6 @@ State<T> makeState(const Scene& scene) {
   b.radius.resize(m);
   b.restLength.resize(m);
   b.material.resize(m);
-  b.axis.resize(m);
   b.shearForce.assign(m, {T(0), T(0), T(0)});
   b.bendingMoment.assign(m, {T(0), T(0), T(0)});
   b.torsionMoment.assign(m, T(0));
@@ -48,13 +47,11 @@ State<T> makeState(const Scene& scene) {
     const BondSpec& q = scene.bonds[k];
     // In the solver's precision and with the bond law's own expression, so that a bond created
     // force-free is exactly force-free in float too.
-    const Vec3<T> d = p.position[q.j] - p.position[q.i];
-    const T length = norm(d);
+    const T length = norm(p.position[q.j] - p.position[q.i]);
     b.pair[k] = {q.i, q.j};
     b.radius[k] = T(q.radius);
     b.restLength[k] = q.restLength > 0 ? T(q.restLength) : length;
     b.material[k] = q.material;
-    b.axis[k] = length > T(0) ? d / length : Vec3<T>{T(1), T(0), T(0)};
   }
 
   for (const WallSpec& w : scene.walls) {

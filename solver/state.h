@@ -47,14 +47,13 @@ struct BondArrays {
   std::vector<ParticlePair> pair;
   std::vector<T> radius, restLength;                          // R_b and l_b, m (mutable during a run)
   std::vector<std::uint16_t> material;
-  std::vector<Vec3<T>> axis, shearForce, bendingMoment;       // BondHistory fields
+  std::vector<Vec3<T>> shearForce, bendingMoment;             // BondHistory fields
   std::vector<T> torsionMoment;
   std::vector<std::uint8_t> status;                           // BondBreak bits, kBondIntact = acting
 
   std::size_t size() const { return pair.size(); }
-  BondHistory<T> history(std::size_t b) const { return {axis[b], shearForce[b], bendingMoment[b], torsionMoment[b]}; }
+  BondHistory<T> history(std::size_t b) const { return {shearForce[b], bendingMoment[b], torsionMoment[b]}; }
   void setHistory(std::size_t b, const BondHistory<T>& h) {
-    axis[b] = h.axis;
     shearForce[b] = h.shearForce;
     bendingMoment[b] = h.bendingMoment;
     torsionMoment[b] = h.torsionMoment;

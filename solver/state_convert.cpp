@@ -20,10 +20,10 @@ std::vector<To> cast(const std::vector<From>& v) {
 // A field added to State must be converted below: these fail when the layout changes.
 using Vec = std::vector<double>;
 static_assert(sizeof(ParticleArrays<double>) == 10 * sizeof(Vec), "convertState: update for the new particle field");
-static_assert(sizeof(BondArrays<double>) == 9 * sizeof(Vec), "convertState: update for the new bond field");
+static_assert(sizeof(BondArrays<double>) == 8 * sizeof(Vec), "convertState: update for the new bond field");
 static_assert(sizeof(WallArrays<double>) == 3 * sizeof(Vec), "convertState: update for the new wall field");
 static_assert(sizeof(ContactHistory<double>) == 2 * sizeof(Vec), "convertState: update for the new contact field");
-static_assert(sizeof(State<double>) == 25 * sizeof(Vec) + sizeof(double) + sizeof(std::uint64_t),
+static_assert(sizeof(State<double>) == 24 * sizeof(Vec) + sizeof(double) + sizeof(std::uint64_t),
               "convertState: update for the new state field");
 
 template <class To, class From>
@@ -56,7 +56,6 @@ State<To> convertState(const State<From>& s) {
   c.radius = cast<To>(b.radius);
   c.restLength = cast<To>(b.restLength);
   c.material = b.material;
-  c.axis = cast<To>(b.axis);
   c.shearForce = cast<To>(b.shearForce);
   c.bendingMoment = cast<To>(b.bendingMoment);
   c.torsionMoment = cast<To>(b.torsionMoment);

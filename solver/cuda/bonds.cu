@@ -37,7 +37,7 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   const ParticlePair q = b.pair[k];
   const std::uint16_t material = b.material[k];
   const T radius = b.radius[k], restLength = b.restLength[k];
-  BondHistory<T> h{b.axis[k], b.shear[k], b.bending[k], b.torsion[k]};
+  BondHistory<T> h{b.shear[k], b.bending[k], b.torsion[k]};
   const uint2 slot = reinterpret_cast<const uint2*>(load.slot)[k];  // this bond's i- and j-entries
   if (status != kBondIntact) {
     load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
@@ -47,7 +47,6 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   const BondParams<T> par = tables.bond[material];
   const BondEnds<T> ends{p.x[i], p.x[j], p.v[i], p.v[j], p.w[i], p.w[j]};
   const BondLoad<T> l = bondUpdate(par, radius, restLength, ends, dt, h);
-  b.axis[k] = h.axis;
   b.shear[k] = h.shearForce;
   b.bending[k] = h.bendingMoment;
   b.torsion[k] = h.torsionMoment;
@@ -75,7 +74,7 @@ __global__ void bondEnergyKernel(ParticleView<T> p, BondView<T> b, TableView<T> 
   }
   const ParticlePair q = b.pair[k];
   const T length = norm(p.x[q.j] - p.x[q.i]);
-  const BondHistory<T> h{b.axis[k], b.shear[k], b.bending[k], b.torsion[k]};
+  const BondHistory<T> h{b.shear[k], b.bending[k], b.torsion[k]};
   out[k] = double(bondElasticEnergy(tables.bond[b.material[k]], b.radius[k], b.restLength[k], length, h));
 }
 

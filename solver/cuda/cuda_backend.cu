@@ -77,7 +77,7 @@ private:
             static_cast<std::uint32_t>(s_.particles.size())};
   }
   cuda::BondView<T> bonds() {
-    return {bPair_.data(),  bRadius_.data(), bRest_.data(),    bMaterial_.data(), bAxis_.data(),
+    return {bPair_.data(),  bRadius_.data(),  bRest_.data(),    bMaterial_.data(),
             bShear_.data(), bBending_.data(), bTorsion_.data(), bStatus_.data(),
             static_cast<std::uint32_t>(s_.bonds.size())};
   }
@@ -143,7 +143,7 @@ private:
   DeviceArray<ParticlePair> bPair_;
   DeviceArray<T> bRadius_, bRest_, bTorsion_;
   DeviceArray<std::uint16_t> bMaterial_;
-  DeviceArray<Vec3<T>> bAxis_, bShear_, bBending_;
+  DeviceArray<Vec3<T>> bShear_, bBending_;
   DeviceArray<std::uint8_t> bStatus_;
   DeviceArray<Vec3<T>> eForce_, eTorque_;  // bond loads in CSR entry order (cuda::LoadView)
   DeviceArray<std::uint32_t> dBondStart_, dBondEntry_, dBondSlot_;
@@ -241,7 +241,6 @@ void CudaBackend<T>::upload() {
   bRadius_.upload(b.radius, stream_);
   bRest_.upload(b.restLength, stream_);
   bMaterial_.upload(b.material, stream_);
-  bAxis_.upload(b.axis, stream_);
   bShear_.upload(b.shearForce, stream_);
   bBending_.upload(b.bendingMoment, stream_);
   bTorsion_.upload(b.torsionMoment, stream_);
@@ -272,7 +271,6 @@ void CudaBackend<T>::syncToHost() {
   f_.download(p.force, stream_);
   t_.download(p.torque, stream_);
   flags_.download(p.flags, stream_);
-  bAxis_.download(b.axis, stream_);
   bShear_.download(b.shearForce, stream_);
   bBending_.download(b.bendingMoment, stream_);
   bTorsion_.download(b.torsionMoment, stream_);
@@ -469,9 +467,10 @@ double cudaStepBytes(std::size_t n, std::size_t nb, std::size_t entries, std::si
   const double v3 = 3 * R;
   double bytes = 0;
   // (no drift pass: the gather performs the next step's drift, below)
-  // bonds: status, pair, material, radius, rest length, history (read + write), the two entry
+  // bonds: status, pair, material, radius, rest length, history (shear, bending, torsion; read +
+  // write), the two entry
   // slots, a force and a torque for each of the two entries; x v w of the particles once.
-  bytes += B * (1 + 8 + 2 + 2 * R + 2 * (3 * v3 + R) + 8 + 4 * v3) + N * 3 * v3;
+  bytes += B * (1 + 8 + 2 + 2 * R + 2 * (2 * v3 + R) + 8 + 4 * v3) + N * 3 * v3;
   // pairs: pair, shear (read + write), three loads; x v w radius mass inertia material once.
   if (contacts) bytes += P * (8 + 2 * v3 + 3 * v3) + N * (3 * v3 + 3 * R + 2);
   // gather: flags, CSR starts, the entry-ordered bond loads (force + torque per entry, read

@@ -34,7 +34,7 @@ struct BondView {
   const ParticlePair* pair;
   const T *radius, *restLength;
   const std::uint16_t* material;
-  Vec3<T>*axis, *shear, *bending;
+  Vec3<T>*shear, *bending;
   T* torsion;
   std::uint8_t* status;
   std::uint32_t n;

@@ -415,7 +415,6 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
   put(bg, "radius", b.radius, "m", true);
   put(bg, "rest_length", b.restLength, "m", true);
   put(bg, "material", b.material, "1", true);
-  put(bg, "axis", b.axis, "1", true);
   put(bg, "shear_force", b.shearForce, "N", true);
   put(bg, "bending_moment", b.bendingMoment, "N m", true);
   put(bg, "torsion_moment", b.torsionMoment, "N m", true);
@@ -488,7 +487,6 @@ Checkpoint readCheckpoint(const std::string& path) {
   b.radius = r.read<double>(B + "radius", 0, m);
   b.restLength = r.read<double>(B + "rest_length", 0, m);
   b.material = r.read<std::uint16_t>(B + "material", 0, m);
-  b.axis = r.vec3(B + "axis", m);
   b.shearForce = r.vec3(B + "shear_force", m);
   b.bendingMoment = r.vec3(B + "bending_moment", m);
   b.torsionMoment = r.read<double>(B + "torsion_moment", 0, m);

@@ -12,7 +12,10 @@
 //   G A/l_b, G J/l_b and E I/l_b (G = E/(2(1+nu))). They are stored in the global frame and rotated
 //   with the bond every step: by the smallest rotation taking last step's axis onto the current
 //   one, then about the axis by the mean spin of the two particles. A rigid-body rotation of the
-//   pair therefore leaves them unchanged in the bond frame.
+//   pair therefore leaves them unchanged in the bond frame. Last step's axis is not stored: it is
+//   the direction of d - (v_j - v_i) dt, the bond vector before this step's drift (the half-step
+//   velocities passed in are exactly the drift's; equal to the stored axis up to rounding, and
+//   24 B (float) / 48 B (double) per bond less to read and write each step).
 // - Relative motion is taken at the bond midpoint c = (x_i + x_j)/2:
 //     v_r = v_j - v_i - (L/2) (w_i + w_j) x m,    w_r = w_j - w_i,
 //   and split into parts along and across the mid-step axis m (see the update below).
@@ -65,7 +68,6 @@ PBPM_HD BondStiffness<T> bondStiffness(const BondParams<T>& p, T radius, T restL
 // The per-bond state that the increments accumulate in (global frame).
 template <class T>
 struct BondHistory {
-  Vec3<T> axis;           // n of the previous step (unit)
   Vec3<T> shearForce;     // F_t on particle j, N (perpendicular to axis)
   Vec3<T> bendingMoment;  // M_t on particle j, N m (perpendicular to axis)
   T torsionMoment;        // M_n on particle j along axis, N m
@@ -94,9 +96,16 @@ PBPM_HD BondLoad<T> bondUpdate(const BondParams<T>& p, T radius, T restLength, c
                                BondHistory<T>& h) {
   const Vec3<T> d = e.xj - e.xi;
   const T length = norm(d);
-  // Coincident ends (only reachable by a violent collapse) have no axis: keep the previous one so
-  // the loads stay finite.
-  const Vec3<T> n = length > T(1e-9) * restLength ? d / length : h.axis;
+  // Last step's axis from the ends before this step's drift (dt = 0: the current axis).
+  const Vec3<T> dPrev = d - (e.vj - e.vi) * dt;
+  const T lengthPrev = norm(dPrev);
+  // Coincident ends (only reachable by a violent collapse) have no axis: take the other step's so
+  // the loads stay finite (x if neither has one).
+  const T tiny = T(1e-9) * restLength;
+  const Vec3<T> nPrev = lengthPrev > tiny ? dPrev / lengthPrev
+                        : length > tiny   ? d / length
+                                          : Vec3<T>{T(1), T(0), T(0)};
+  const Vec3<T> n = length > tiny ? d / length : nPrev;
 
   // Time-reversible frame update: the increment of the step, formed across the mid-step axis m,
   // is added half before and half after turning the stored load with the step's rotation R (axis
@@ -104,8 +113,8 @@ PBPM_HD BondLoad<T> bondUpdate(const BondParams<T>& p, T radius, T restLength, c
   // (dF -> -dF, R -> R^-1) maps F' back to F exactly. The plain "rotate, then add the increment in
   // the new frame" (F' = R F + dF) is not reversible and pumps energy into a spinning bond (+25 %
   // in 1e6 steps at half the critical step, measured); this form keeps it bounded (docs/solver.md).
-  const Vec3<T> m = (h.axis + n) / norm(h.axis + n);
-  const FrameRotation<T> rotate(h.axis, n, T(0.5) * dt * dot(e.wi + e.wj, m));
+  const Vec3<T> m = (nPrev + n) / norm(nPrev + n);
+  const FrameRotation<T> rotate(nPrev, n, T(0.5) * dt * dot(e.wi + e.wj, m));
   const T half = T(0.5) * length;
   const Vec3<T> vr = e.vj - e.vi - cross(e.wi + e.wj, m) * half;
   const Vec3<T> wr = e.wj - e.wi;
@@ -117,7 +126,6 @@ PBPM_HD BondLoad<T> bondUpdate(const BondParams<T>& p, T radius, T restLength, c
   const T mn = h.torsionMoment - k.torsion * dot(wr, m) * dt;
 
   const T fn = k.normal * (length - restLength);
-  h.axis = n;
   h.shearForce = ft;
   h.bendingMoment = mt;
   h.torsionMoment = mn;

@@ -42,7 +42,7 @@ constexpr double kL = 260e-6, kRb = 50e-6;
 const BondParams<double> kBond{160e6, 160e6 / 2.6, 30e6, 30e6};
 
 TEST(BondLaw, ForceFreeAtRestAndEqualAndOpposite) {
-  BondHistory<double> h{{1, 0, 0}, {}, {}, 0};
+  BondHistory<double> h{{}, {}, 0};
   const BondEnds<double> e{{0, 0, 0}, {kL, 0, 0}, {}, {}, {}, {}};
   const BondLoad<double> l = bondUpdate(kBond, kRb, kL, e, 1e-7, h);
   EXPECT_EQ(norm(l.forceJ), 0.0);
@@ -53,7 +53,7 @@ TEST(BondLaw, RigidRotationLeavesLoadsUnchangedInTheBondFrame) {
   // Load a bond (shear, bending, torsion), then spin the pair rigidly about an axis oblique to the
   // bond by 90 degrees in 2e4 steps: the loads must turn with it, unchanged in the bond frame
   // (objectivity). The increments of a rigid motion are zero; only the frame update acts.
-  BondHistory<double> h{{1, 0, 0}, {0, 1e-3, 2e-3}, {0, -3e-9, 1e-9}, 5e-9};
+  BondHistory<double> h{{0, 1e-3, 2e-3}, {0, -3e-9, 1e-9}, 5e-9};
   const Vec3d omega = unit({0.3, 1.0, 0.5}) * 100.0;  // rad/s
   const int steps = 20000;
   const double dt = (3.14159265358979323846 / 2) / norm(omega) / steps;
@@ -81,7 +81,7 @@ TEST(BondLaw, RigidRotationLeavesLoadsUnchangedInTheBondFrame) {
 
 TEST(BondLaw, NormalForceFollowsTheRestLength) {
   // Total form: F_n = E A (L - l_b)/l_b for whatever l_b is now (shrinkage changes it).
-  BondHistory<double> h{{1, 0, 0}, {}, {}, 0};
+  BondHistory<double> h{{}, {}, 0};
   const BondEnds<double> e{{0, 0, 0}, {kL, 0, 0}, {}, {}, {}, {}};
   const double lb = 0.9 * kL;
   const BondLoad<double> l = bondUpdate(kBond, kRb, lb, e, 0.0, h);
@@ -93,15 +93,15 @@ TEST(Breakage, Equation5CombinesNormalAndBending) {
   // sigma = F_n/A + |M_t| R/I; tau = |F_t|/A + |M_n| R/J. Take loads at 60 % + 50 % of sigma_max:
   // each alone is safe, together they break the bond.
   const double a = test::kPi * kRb * kRb, i = a * kRb * kRb / 4, j = 2 * i;
-  BondHistory<double> h{{1, 0, 0}, {}, {0, 0.5 * 30e6 * i / kRb, 0}, 0};
+  BondHistory<double> h{{}, {0, 0.5 * 30e6 * i / kRb, 0}, 0};
   BondStress<double> s = bondStress(kRb, 0.6 * 30e6 * a, h);
   EXPECT_NEAR(s.normal / 30e6, 1.1, 1e-12);
   EXPECT_EQ(bondBreakage(kBond, s), kBondBrokeNormal);
   // Compression does not break by itself.
-  s = bondStress(kRb, -5 * 30e6 * a, BondHistory<double>{{1, 0, 0}, {}, {}, 0});
+  s = bondStress(kRb, -5 * 30e6 * a, BondHistory<double>{{}, {}, 0});
   EXPECT_EQ(bondBreakage(kBond, s), kBondIntact);
   // Shear plus torsion.
-  h = {{1, 0, 0}, {0, 0.7 * 30e6 * a, 0}, {}, 0.4 * 30e6 * j / kRb};
+  h = {{0, 0.7 * 30e6 * a, 0}, {}, 0.4 * 30e6 * j / kRb};
   s = bondStress(kRb, 0.0, h);
   EXPECT_NEAR(s.shear / 30e6, 1.1, 1e-12);
   EXPECT_EQ(bondBreakage(kBond, s), kBondBrokeShear);

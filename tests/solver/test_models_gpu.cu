@@ -78,7 +78,7 @@ std::vector<Case<T>> randomCases(int n) {
   const T r = T(130e-6), m = T(1.1e-8), inertia = T(0.4) * m * r * r;
   for (Case<T>& c : cases) {
     c.ends = {v3(1e-6), Vec3<T>{T(280e-6), T(0), T(0)} + v3(20e-6), v3(0.1), v3(0.1), v3(1e3), v3(1e3)};
-    c.history = {Vec3<T>{T(1), T(0), T(0)}, v3(1e-2), v3(1e-8), T(1e-8 * u(rng))};
+    c.history = {v3(1e-2), v3(1e-8), T(1e-8 * u(rng))};
     c.a = {v3(1e-6), v3(0.1), v3(1e3), r, m, inertia};
     c.b = {Vec3<T>{T(255e-6), T(0), T(0)} + v3(5e-6), v3(0.1), v3(1e3), r, m, inertia};
     c.shear = v3(1e-7);

@@ -115,7 +115,6 @@ void expectSameState(const std::string& fa, const std::string& fb) {
   EXPECT_TRUE(sameBytes(p.flags, q.flags));
   const auto& c = a.state.bonds;
   const auto& d = b.state.bonds;
-  EXPECT_TRUE(sameBytes(c.axis, d.axis));
   EXPECT_TRUE(sameBytes(c.shearForce, d.shearForce));
   EXPECT_TRUE(sameBytes(c.bendingMoment, d.bendingMoment));
   EXPECT_TRUE(sameBytes(c.torsionMoment, d.torsionMoment));
@@ -186,7 +185,7 @@ bool allFloats(const Checkpoint& c) {
   const auto& p = c.state.particles;
   const auto& b = c.state.bonds;
   return okv(p.position) && okv(p.velocity) && okv(p.angularVelocity) && okv(p.force) && okv(p.torque) &&
-         oks(p.radius) && oks(p.mass) && oks(p.inertia) && oks(b.radius) && oks(b.restLength) && okv(b.axis) &&
+         oks(p.radius) && oks(p.mass) && oks(p.inertia) && oks(b.radius) && oks(b.restLength) &&
          okv(b.shearForce) && okv(b.bendingMoment) && oks(b.torsionMoment) && okv(c.state.contacts.shear) &&
          okv(c.state.wallShear);
 }

@@ -47,7 +47,7 @@ State<double> sampleState() {
   for (std::size_t i = 0; i < m; ++i) {
     b.pair.push_back({std::uint32_t(i), std::uint32_t(i + 1)});
     b.radius.push_back(r()), b.restLength.push_back(r()), b.material.push_back(std::uint16_t(i % 2));
-    b.axis.push_back(r.vec()), b.shearForce.push_back(r.vec()), b.bendingMoment.push_back(r.vec());
+    b.shearForce.push_back(r.vec()), b.bendingMoment.push_back(r.vec());
     b.torsionMoment.push_back(r()), b.status.push_back(std::uint8_t(i % 5));
   }
   for (std::size_t i = 0; i < w; ++i) {
@@ -77,7 +77,7 @@ std::vector<double> reals(const State<T>& s) {
   vec(p.position), vec(p.velocity), vec(p.angularVelocity), vec(p.force), vec(p.torque);
   sca(p.radius), sca(p.mass), sca(p.inertia);
   const auto& b = s.bonds;
-  sca(b.radius), sca(b.restLength), vec(b.axis), vec(b.shearForce), vec(b.bendingMoment), sca(b.torsionMoment);
+  sca(b.radius), sca(b.restLength), vec(b.shearForce), vec(b.bendingMoment), sca(b.torsionMoment);
   for (const auto& w : s.walls.plane) vec({w.point, w.normal, w.velocity});
   vec(s.contacts.shear), vec(s.wallShear);
   return out;
@@ -109,7 +109,7 @@ TEST(StateConvert, DoubleToFloatToDoubleIsFloatRounding) {
   const State<double> back = convertState<double>(f);
   const std::vector<double> x = reals(d), y = reals(back);
   ASSERT_EQ(x.size(), y.size());
-  ASSERT_EQ(x.size(), 3u * (5 * 40 + 3 * 30 + 3 * 3 + 25 + 40 * 3) + 3 * 40 + 3 * 30);
+  ASSERT_EQ(x.size(), 3u * (5 * 40 + 2 * 30 + 3 * 3 + 25 + 40 * 3) + 3 * 40 + 3 * 30);
   std::size_t changed = 0;
   for (std::size_t k = 0; k < x.size(); ++k) {
     EXPECT_EQ(bits(y[k]), bits(double(float(x[k])))) << "real " << k << ": " << x[k];
@@ -133,7 +133,7 @@ TEST(StateConvert, FloatToDoubleToFloatIsIdentity) {
   EXPECT_TRUE(same(p.radius, q.radius) && same(p.mass, q.mass) && same(p.inertia, q.inertia));
   const auto& b = f.bonds;
   const auto& c = again.bonds;
-  EXPECT_TRUE(same(b.radius, c.radius) && same(b.restLength, c.restLength) && same(b.axis, c.axis));
+  EXPECT_TRUE(same(b.radius, c.radius) && same(b.restLength, c.restLength));
   EXPECT_TRUE(same(b.shearForce, c.shearForce) && same(b.bendingMoment, c.bendingMoment) &&
               same(b.torsionMoment, c.torsionMoment));
   EXPECT_TRUE(same(f.walls.plane, again.walls.plane));

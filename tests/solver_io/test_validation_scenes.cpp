@@ -281,8 +281,10 @@ TEST(ValidationScenes, BondedLatticeEnergyDoesNotDrift) { checkLatticeEnergy("bo
 // ~1e-10 m at millimetre coordinates (ulp 6e-8 of the position), while the lattice's vibrations at
 // 1 mm/s have amplitudes of ~1.5 nm (v / omega, omega = sqrt(k / m) = 6.6e5 rad/s). There the
 // energy error reached 230 E0 over 1e5 steps; with 0.1 m/s velocities (amplitudes ~150 nm) it is
-// drift 2.4e-3, largest deviation 6.0e-3 (double: 1.5e-6, 5.4e-4). This test keeps float at least
-// that good (limits 4x above the measurement); use double for small-amplitude undamped dynamics.
+// drift 6.3e-3, largest deviation 1.2e-2 (double: 1.2e-6, 5.4e-4); 2.4e-3 and 6.0e-3 while the bond
+// law stored last step's axis instead of taking it from x - v dt (docs/solver.md: the float
+// rounding of the drift then enters the frame rotation). This test keeps float at least that good
+// (limits 1.6x and 2x above the measurement); use double for small-amplitude undamped dynamics.
 TEST(ValidationScenes, BondedLatticeFloatEnergyErrorStaysBounded) {
   checkLatticeEnergy("bonded-lattice-fast", "float", 1e-2, 2.5e-2);
 }
