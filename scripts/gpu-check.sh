@@ -126,16 +126,20 @@ fi
 # 5b. per-kernel profile (PROFILE=1): Nsight Compute on two warm steps of the benchmark block, both
 # precisions, clocks as found; duration and DRAM bytes per kernel.
 if [ "${PROFILE:-0}" = 1 ] && command -v ncu > /dev/null && [ -x build-gpu/bench/solver/bench_gpu_step ]; then
-  for prec in float double; do
-    timeout "$(budget 90 20)" ncu --clock-control none --launch-skip 300 --launch-count 16 \
+  # 3 kernels per step (bond loads, gather, final reduction; pair loads when pairs are listed);
+  # float-bond: the bond-order load layout (PELLETBPM_CUDA_BOND_LOADS=bond) for comparison
+  for variant in float double float-bond; do
+    prec=${variant%-bond}
+    layout=entry; [ "$variant" = float-bond ] && layout=bond
+    PELLETBPM_CUDA_BOND_LOADS=$layout timeout "$(budget 90 20)" ncu --clock-control none --launch-skip 150 --launch-count 8 \
       --metrics gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum --csv \
-      build-gpu/bench/solver/bench_gpu_step --steps 40 --repeats 1 --precision $prec \
-      > "$OUT/ncu_$prec.csv" 2> "$OUT/ncu_$prec.err" && status "ncu $prec" ok || status "ncu $prec" FAILED "see ncu_$prec.err"
+      build-gpu/bench/solver/bench_gpu_step --steps 80 --repeats 1 --precision $prec \
+      > "$OUT/ncu_$variant.csv" 2> "$OUT/ncu_$variant.err" && status "ncu $variant" ok || status "ncu $variant" FAILED "see ncu_$variant.err"
   done
   python3 - "$OUT" << 'PY' || true
 import csv, io, os, sys, collections
 out = sys.argv[1]
-for prec in ("float", "double"):
+for prec in ("float", "double", "float-bond"):
     path = os.path.join(out, f"ncu_{prec}.csv")
     if not os.path.exists(path): continue
     text = open(path).read()
@@ -157,9 +161,9 @@ for prec in ("float", "double"):
     tot = 0.0
     for k, a in agg.items():
         n = max(a["n"], 1); t = a["t"] / n; mb = (a["rd"] + a["wr"]) / n / 1e6
-        tot += a["t"]
+        tot += t
         print(f"  {k:<40} {a['n']:>3} {t:>9.2f} {mb:>9.2f} {mb / max(t, 1e-9) * 1e3:>8.0f}")
-    print(f"  kernel time per step (2 steps profiled): {tot / 2:.2f} us")
+    print(f"  kernel time per step (one launch of each): {tot:.2f} us")
 PY
 fi
 

@@ -38,7 +38,8 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   const std::uint16_t material = b.material[k];
   const T radius = b.radius[k], restLength = b.restLength[k];
   BondHistory<T> h{b.shear[k], b.bending[k], b.torsion[k]};
-  const uint2 slot = reinterpret_cast<const uint2*>(load.slot)[k];  // this bond's i- and j-entries
+  const uint2 slot = load.entryOrder ? reinterpret_cast<const uint2*>(load.slot)[k]  // this bond's i- and j-entries
+                                     : uint2{2 * k, 2 * k + 1};
   if (status != kBondIntact) {
     load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
     return;
@@ -58,9 +59,13 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
     events[e] = {k, mode, vec3Cast<double>(p.x[i] + p.x[j]) * 0.5};
     return;
   }
-  load.force[slot.x] = -l.forceJ;
+  if (load.entryOrder) {
+    load.force[slot.x] = -l.forceJ;
+    load.force[slot.y] = l.forceJ;
+  } else {
+    load.force[k] = l.forceJ;
+  }
   load.torque[slot.x] = l.torqueI;
-  load.force[slot.y] = l.forceJ;
   load.torque[slot.y] = l.torqueJ;
 }
 

@@ -117,10 +117,21 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
   // The bond kernel left this particle's loads contiguous, in CSR order (LoadView): added in that
   // order, as the CPU does.
   const std::uint32_t eEnd = csr.start[k + 1];
+  if (bondLoad.entryOrder) {
 #pragma unroll 4
-  for (std::uint32_t e = csr.start[k]; e < eEnd; ++e) {
-    f += bondLoad.force[e];
-    t += bondLoad.torque[e];
+    for (std::uint32_t e = csr.start[k]; e < eEnd; ++e) {
+      f += bondLoad.force[e];
+      t += bondLoad.torque[e];
+    }
+  } else {
+#pragma unroll 4
+    for (std::uint32_t e = csr.start[k]; e < eEnd; ++e) {
+      const std::uint32_t entry = csr.entry[e];
+      const Vec3<T> bf = bondLoad.force[entry >> 1];
+      if (entry & 1u) f += bf;
+      else f -= bf;
+      t += bondLoad.torque[entry];
+    }
   }
   if (usePairs) {
     for (std::uint32_t q = pairs.ownedStart[k]; q < pairs.ownedStart[k + 1]; ++q) {

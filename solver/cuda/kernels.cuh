@@ -44,10 +44,14 @@ struct BondView {
 // i-entry and on particle j to its j-entry (slot[2 b], slot[2 b + 1]), so the gather reads each
 // particle's loads contiguously. force[e] is the force on the entry's particle (-F_j for the
 // i-end: f + (-F) is bit for bit f - F, the CPU's operation).
+// entryOrder false (PELLETBPM_CUDA_BOND_LOADS=bond, for comparison): bond order instead, force[b]
+// the force on j, torque[2 b + end] (indexed by the CSR entry code); the gather then reads them
+// through the CSR entries, at scattered bond indices.
 template <class T>
 struct LoadView {
   Vec3<T>*force, *torque;
   const std::uint32_t* slot;
+  bool entryOrder;
 };
 
 // Particle -> bond CSR: entries 2 b + (1 if the particle is the bond's j), as the CPU backend's.
