@@ -133,8 +133,9 @@ private:
   int blk_ = 0;             // this step's StepBlock (block_ has two, alternated)
   // Gather order (PELLETBPM_CUDA_GATHER_ORDER=forward|reverse, default reverse; bench/NOTES.md).
   bool reverseGather_ = true;
-  // Bond-load layout (PELLETBPM_CUDA_BOND_LOADS=entry|bond, default entry; cuda::LoadView).
+  // Bond-load layout (PELLETBPM_CUDA_BOND_LOADS=staged|entry|bond, default staged; cuda::LoadView).
   bool entryLoads_ = true;
+  bool stagedLoads_ = true;  // entry layout read through shared memory (staged) or directly (entry)
 
   DeviceArray<Vec3<T>> x_[2], v_[2], w_[2];
   DeviceArray<Vec3<T>> f_, t_;
@@ -209,9 +210,10 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   }
   if (const char* layout = std::getenv("PELLETBPM_CUDA_BOND_LOADS")) {
     const std::string o = layout;
-    if (o != "entry" && o != "bond")
-      throw std::runtime_error("PELLETBPM_CUDA_BOND_LOADS: expected entry or bond, got '" + o + "'");
-    entryLoads_ = o == "entry";
+    if (o != "staged" && o != "entry" && o != "bond")
+      throw std::runtime_error("PELLETBPM_CUDA_BOND_LOADS: expected staged, entry or bond, got '" + o + "'");
+    entryLoads_ = o != "bond";
+    stagedLoads_ = o == "staged";
   }
   partial_.resize(std::size_t(cuda::kReduceChunks) * cuda::kSumFields);
   energyOut_.resize(5);
@@ -387,7 +389,7 @@ template <class T>
 void CudaBackend<T>::forces(T dt, bool kick) {
   const cuda::ParticleView<T> p = particles();
   const cuda::TableView<T> tab = tables();
-  const cuda::LoadView<T> bl{eForce_.data(), eTorque_.data(), dBondSlot_.data(), entryLoads_};
+  const cuda::LoadView<T> bl{eForce_.data(), eTorque_.data(), dBondSlot_.data(), entryLoads_, stagedLoads_};
   cuda::launchBondLoads<T>(p, bonds(), bl, tab, dt, events_.data(), block(), stream_);
   const cuda::PairView<T> c = pairs();
   if (setup_.contacts) cuda::launchPairLoads<T>(p, c, tab, dt, stream_);

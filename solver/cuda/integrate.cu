@@ -103,7 +103,8 @@ template <class T>
 __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const BondCsr& csr, const LoadView<T>& bondLoad,
                                      const PairView<T>& pairs, bool usePairs, const WallSet<T>& walls,
                                      Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt, T half,
-                                     bool kick, const NextDrift<T>& next, double* wallForce) {
+                                     bool kick, const NextDrift<T>& next, double* wallForce, bool staged,
+                                     Vec3<T> fStaged, Vec3<T> tStaged) {
   const int nw = walls.count;
   Gathered g;
   if (!(p.flags[k] & kParticleActive)) {  // a removed particle stays where it left, at rest
@@ -115,9 +116,12 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
   }
   Vec3<T> f = zero3<T>(), t = zero3<T>();
   // The bond kernel left this particle's loads contiguous, in CSR order (LoadView): added in that
-  // order, as the CPU does.
+  // order, as the CPU does (staged: already added by stagedBondSums, in the same order).
   const std::uint32_t eEnd = csr.start[k + 1];
-  if (bondLoad.entryOrder) {
+  if (staged) {
+    f = fStaged;
+    t = tStaged;
+  } else if (bondLoad.entryOrder) {
 #pragma unroll 4
     for (std::uint32_t e = csr.start[k]; e < eEnd; ++e) {
       f += bondLoad.force[e];
@@ -195,17 +199,56 @@ __device__ inline void blockField(double v, int field, bool isMax, double (*sh)[
   if ((threadIdx.x & 31u) == 0) sh[field][threadIdx.x >> 5] = v;
 }
 
+// The entry-ordered bond loads of the block's particles (a contiguous range of particles, so a
+// contiguous range of entries) pass through shared memory in chunks read with coalesced loads;
+// each thread then adds its own particle's entries of the chunk in CSR order, so the sums are
+// those of the direct loop bit for bit. Every thread of the block must call it.
+constexpr unsigned kStageChunk = 512;  // entries per chunk: 12 KB (float) / 24 KB (double) of loads
+
+template <class T>
+__device__ inline void stagedBondSums(const BondCsr& csr, const LoadView<T>& load, std::uint32_t n, bool reverse,
+                                      bool inRange, std::uint32_t k, Vec3<T>& f, Vec3<T>& t) {
+  __shared__ T shF[3 * kStageChunk], shT[3 * kStageChunk];
+  const std::uint32_t first = blockIdx.x * blockDim.x, last = min(n, first + blockDim.x);  // idx range
+  const std::uint32_t kLo = reverse ? n - last : first, kHi = reverse ? n - first : last;  // particles
+  const std::uint32_t e0 = csr.start[kLo], e1 = csr.start[kHi];
+  const std::uint32_t mine0 = inRange ? csr.start[k] : 0, mine1 = inRange ? csr.start[k + 1] : 0;
+  f = zero3<T>();
+  t = zero3<T>();
+  for (std::uint32_t c0 = e0; c0 < e1; c0 += kStageChunk) {
+    const std::uint32_t cn = min(kStageChunk, e1 - c0);
+    const T* srcF = reinterpret_cast<const T*>(load.force + c0);
+    const T* srcT = reinterpret_cast<const T*>(load.torque + c0);
+    for (std::uint32_t i = threadIdx.x; i < 3 * cn; i += blockDim.x) {
+      shF[i] = srcF[i];
+      shT[i] = srcT[i];
+    }
+    __syncthreads();
+    const std::uint32_t lo = max(mine0, c0), hi = min(mine1, c0 + cn);
+    for (std::uint32_t e = lo; e < hi; ++e) {
+      const std::uint32_t s = 3 * (e - c0);
+      f += Vec3<T>{shF[s], shF[s + 1], shF[s + 2]};
+      t += Vec3<T>{shT[s], shT[s + 1], shT[s + 2]};
+    }
+    __syncthreads();
+  }
+}
+
 template <class T>
 __global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoad, PairView<T> pairs, bool usePairs,
                              WallSet<T> walls, Vec3<T>* wallShear, TableView<T> tables, Vec3<T> gravity, T dt, T half,
                              bool kick, bool reverse, NextDrift<T> next, double* partial) {
   const std::uint32_t idx = blockIdx.x * blockDim.x + threadIdx.x;
   const bool inRange = idx < p.n;
+  const std::uint32_t k = reverse ? p.n - 1 - idx : idx;
+  const bool staged = bondLoad.entryOrder && bondLoad.staged;
+  Vec3<T> fs = zero3<T>(), ts = zero3<T>();
+  if (staged) stagedBondSums(csr, bondLoad, p.n, reverse, inRange, k, fs, ts);
   Gathered g;
   double wallForce[3 * kMaxWalls];
   if (inRange)
-    g = gatherOne(p, reverse ? p.n - 1 - idx : idx, csr, bondLoad, pairs, usePairs, walls, wallShear, tables, gravity,
-                  dt, half, kick, next, wallForce);
+    g = gatherOne(p, k, csr, bondLoad, pairs, usePairs, walls, wallShear, tables, gravity, dt, half, kick, next,
+                  wallForce, staged, fs, ts);
   // every lane of the block gets here: the block's partial sums, field by field
   __shared__ double sh[kSumFields][kWarps];
   blockField(g.kinetic, kSumKinetic, false, sh);

@@ -52,6 +52,7 @@ struct LoadView {
   Vec3<T>*force, *torque;
   const std::uint32_t* slot;
   bool entryOrder;
+  bool staged;  // entry order: the gather reads them through shared memory (coalesced chunks)
 };
 
 // Particle -> bond CSR: entries 2 b + (1 if the particle is the bond's j), as the CPU backend's.
