@@ -127,10 +127,10 @@ fi
 # precisions, clocks as found; duration and DRAM bytes per kernel.
 if [ "${PROFILE:-0}" = 1 ] && command -v ncu > /dev/null && [ -x build-gpu/bench/solver/bench_gpu_step ]; then
   # 3 kernels per step (bond loads, gather, final reduction; pair loads when pairs are listed);
-  # float-bond, float-entry: the other bond-load layouts (PELLETBPM_CUDA_BOND_LOADS) for comparison
-  for variant in float double float-bond float-entry; do
+  # float-staged, float-entry: the other bond-load layouts (PELLETBPM_CUDA_BOND_LOADS) for comparison
+  for variant in float double float-staged float-entry; do
     prec=${variant%%-*}
-    layout=staged; [ "$variant" != "$prec" ] && layout=${variant#*-}
+    layout=bond; [ "$variant" != "$prec" ] && layout=${variant#*-}
     PELLETBPM_CUDA_BOND_LOADS=$layout timeout "$(budget 90 20)" ncu --clock-control none --launch-skip 150 --launch-count 8 \
       --metrics gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum --csv \
       build-gpu/bench/solver/bench_gpu_step --steps 80 --repeats 1 --precision $prec \
@@ -139,7 +139,7 @@ if [ "${PROFILE:-0}" = 1 ] && command -v ncu > /dev/null && [ -x build-gpu/bench
   python3 - "$OUT" << 'PY' || true
 import csv, io, os, sys, collections
 out = sys.argv[1]
-for prec in ("float", "double", "float-bond", "float-entry"):
+for prec in ("float", "double", "float-staged", "float-entry"):
     path = os.path.join(out, f"ncu_{prec}.csv")
     if not os.path.exists(path): continue
     text = open(path).read()

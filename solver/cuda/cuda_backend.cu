@@ -133,9 +133,10 @@ private:
   int blk_ = 0;             // this step's StepBlock (block_ has two, alternated)
   // Gather order (PELLETBPM_CUDA_GATHER_ORDER=forward|reverse, default reverse; bench/NOTES.md).
   bool reverseGather_ = true;
-  // Bond-load layout (PELLETBPM_CUDA_BOND_LOADS=staged|entry|bond, default staged; cuda::LoadView).
-  bool entryLoads_ = true;
-  bool stagedLoads_ = true;  // entry layout read through shared memory (staged) or directly (entry)
+  // Bond-load layout (PELLETBPM_CUDA_BOND_LOADS=bond|staged|entry, default bond; cuda::LoadView and
+  // bench/NOTES.md: the entry layout's scattered writes cost more than its contiguous reads save).
+  bool entryLoads_ = false;
+  bool stagedLoads_ = false;  // entry layout read through shared memory (staged) or directly (entry)
 
   DeviceArray<Vec3<T>> x_[2], v_[2], w_[2];
   DeviceArray<Vec3<T>> f_, t_;
