@@ -38,10 +38,12 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   const std::uint16_t material = b.material[k];
   const T radius = b.radius[k], restLength = b.restLength[k];
   BondHistory<T> h{b.shear[k], b.bending[k], b.torsion[k]};
-  const uint2 slot = load.entryOrder ? reinterpret_cast<const uint2*>(load.slot)[k]  // this bond's i- and j-entries
-                                     : uint2{2 * k, 2 * k + 1};
+  // entry order: this bond's i- and j-entries; bond order: its record (force on j, torques on i, j)
+  const uint2 slot = load.entryOrder ? reinterpret_cast<const uint2*>(load.slot)[k] : uint2{0, 0};
+  Vec3<T>* rec = load.force + 3 * std::size_t(k);
   if (status != kBondIntact) {
-    load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
+    if (load.entryOrder) load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
+    else rec[0] = rec[1] = rec[2] = zero3<T>();
     return;
   }
   const std::uint32_t i = q.i, j = q.j;
@@ -54,7 +56,8 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   const std::uint8_t mode = bondBreakage(par, bondStress(radius, l.normalForce, h));
   if (mode != kBondIntact) {
     b.status[k] = mode;
-    load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
+    if (load.entryOrder) load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
+    else rec[0] = rec[1] = rec[2] = zero3<T>();
     const unsigned e = atomicAdd(&block->broken, 1u);
     events[e] = {k, mode, vec3Cast<double>(p.x[i] + p.x[j]) * 0.5};
     return;
@@ -62,11 +65,13 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   if (load.entryOrder) {
     load.force[slot.x] = -l.forceJ;
     load.force[slot.y] = l.forceJ;
+    load.torque[slot.x] = l.torqueI;
+    load.torque[slot.y] = l.torqueJ;
   } else {
-    load.force[k] = l.forceJ;
+    rec[0] = l.forceJ;
+    rec[1] = l.torqueI;
+    rec[2] = l.torqueJ;
   }
-  load.torque[slot.x] = l.torqueI;
-  load.torque[slot.y] = l.torqueJ;
 }
 
 template <class T>

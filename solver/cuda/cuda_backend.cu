@@ -149,7 +149,7 @@ private:
   DeviceArray<std::uint16_t> bMaterial_;
   DeviceArray<Vec3<T>> bShear_, bBending_;
   DeviceArray<std::uint8_t> bStatus_;
-  DeviceArray<Vec3<T>> eForce_, eTorque_;  // bond loads in CSR entry order (cuda::LoadView)
+  DeviceArray<Vec3<T>> eForce_, eTorque_;  // bond loads, entry or bond order (cuda::LoadView)
   DeviceArray<std::uint32_t> dBondStart_, dBondEntry_, dBondSlot_;
 
   DeviceArray<BondParams<T>> dBond_;
@@ -198,7 +198,7 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   dBond_.upload(tables_.bond, stream_);
   dParticle_.upload(tables_.particle, stream_);
   dWall_.upload(tables_.wall, stream_);
-  eForce_.resize(setup_.bonds.entry.size());
+  eForce_.resize(std::max(setup_.bonds.entry.size(), 3 * b.size()));  // entry order: 2 per bond; bond order: 3
   eTorque_.resize(setup_.bonds.entry.size());
   events_.resize(b.size());
   block_.resize(2);
@@ -479,15 +479,15 @@ double cudaStepBytes(std::size_t n, std::size_t nb, std::size_t entries, std::si
   double bytes = 0;
   // (no drift pass: the gather performs the next step's drift, below)
   // bonds: status, pair, material, radius, rest length, history (shear, bending, torsion; read +
-  // write), the two entry
-  // slots, a force and a torque for each of the two entries; x v w of the particles once.
-  bytes += B * (1 + 8 + 2 + 2 * R + 2 * (2 * v3 + R) + 8 + 4 * v3) + N * 3 * v3;
+  // write), the load record (force on j, torques on i and j; the default bond-order layout); x v w
+  // of the particles once.
+  bytes += B * (1 + 8 + 2 + 2 * R + 2 * (2 * v3 + R) + 3 * v3) + N * 3 * v3;
   // pairs: pair, shear (read + write), three loads; x v w radius mass inertia material once.
   if (contacts) bytes += P * (8 + 2 * v3 + 3 * v3) + N * (3 * v3 + 3 * R + 2);
-  // gather: flags, CSR starts, the entry-ordered bond loads (force + torque per entry, read
-  // contiguously), pair CSR + loads, particle data, force/torque/velocity writes, the next
-  // drift's x v w, wall history (read + write); the block partial sums are negligible.
-  bytes += N * (1 + 4) + E * 2 * v3;
+  // gather: flags, CSR starts and entries, the load records once, pair CSR + loads, particle
+  // data, force/torque/velocity writes, the next drift's x v w, wall history (read + write); the
+  // block partial sums are negligible.
+  bytes += N * (1 + 4) + E * 4 + B * 3 * v3;
   if (contacts) bytes += N * 8 + P * (4 + 3 * v3);
   bytes += N * (3 * v3 + 3 * R + 2) + N * (4 * v3 + 3 * v3) + N * double(walls) * 2 * v3;
   // the next drift's neighbour-list tracking: xBuild, rBuild

@@ -128,13 +128,34 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
       t += bondLoad.torque[e];
     }
   } else {
-#pragma unroll 4
-    for (std::uint32_t e = csr.start[k]; e < eEnd; ++e) {
+    // The records sit at scattered bond indices: issue kBatch of them before the first use
+    // (memory-level parallelism), then add them in CSR order.
+    constexpr int kBatch = 4;
+    std::uint32_t e = csr.start[k];
+    for (; e + kBatch <= eEnd; e += kBatch) {
+      std::uint32_t entry[kBatch];
+      Vec3<T> bf[kBatch], bt[kBatch];
+#pragma unroll
+      for (int u = 0; u < kBatch; ++u) entry[u] = csr.entry[e + u];
+#pragma unroll
+      for (int u = 0; u < kBatch; ++u) {
+        const Vec3<T>* rec = bondLoad.force + 3 * std::size_t(entry[u] >> 1);
+        bf[u] = rec[0];
+        bt[u] = rec[1 + (entry[u] & 1u)];
+      }
+#pragma unroll
+      for (int u = 0; u < kBatch; ++u) {
+        if (entry[u] & 1u) f += bf[u];
+        else f -= bf[u];
+        t += bt[u];
+      }
+    }
+    for (; e < eEnd; ++e) {
       const std::uint32_t entry = csr.entry[e];
-      const Vec3<T> bf = bondLoad.force[entry >> 1];
-      if (entry & 1u) f += bf;
-      else f -= bf;
-      t += bondLoad.torque[entry];
+      const Vec3<T>* rec = bondLoad.force + 3 * std::size_t(entry >> 1);
+      if (entry & 1u) f += rec[0];
+      else f -= rec[0];
+      t += rec[1 + (entry & 1u)];
     }
   }
   if (usePairs) {

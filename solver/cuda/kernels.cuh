@@ -44,9 +44,10 @@ struct BondView {
 // i-entry and on particle j to its j-entry (slot[2 b], slot[2 b + 1]), so the gather reads each
 // particle's loads contiguously. force[e] is the force on the entry's particle (-F_j for the
 // i-end: f + (-F) is bit for bit f - F, the CPU's operation).
-// entryOrder false (PELLETBPM_CUDA_BOND_LOADS=bond, for comparison): bond order instead, force[b]
-// the force on j, torque[2 b + end] (indexed by the CSR entry code); the gather then reads them
-// through the CSR entries, at scattered bond indices.
+// entryOrder false (PELLETBPM_CUDA_BOND_LOADS=bond, the default): one 3-vector record per bond
+// in bond order, force[3 b] the force on j, force[3 b + 1 + end] the torque on i (end 0) or j
+// (end 1), written coalesced; the gather reads them through the CSR entries (scattered bond
+// indices, but one record: 1-2 sectors per entry instead of 2-3 from separate arrays).
 template <class T>
 struct LoadView {
   Vec3<T>*force, *torque;
