@@ -114,7 +114,9 @@ private:
             leaving_.data(),
             T(setup_.dt),
             T(0.5 * setup_.dt),
-            block()};
+            block(),
+            block_.data() + (blk_ ^ 1),
+            deviceHostBlock_};
   }
 
   State<T>& s_;
@@ -122,7 +124,8 @@ private:
   HostSetup<T> setup_;  // dt, gravity, domain, skin, walls, the CPU's particle -> bond CSR (host copy)
 
   cudaStream_t stream_ = nullptr;
-  cuda::StepBlock* hostBlock_ = nullptr;  // pinned
+  cuda::StepBlock* hostBlock_ = nullptr;        // pinned, mapped: the last gather block writes it
+  cuda::StepBlock* deviceHostBlock_ = nullptr;  // its device address
   std::uint64_t syncs_ = 0;
   // What the last gather's drift of the next step measured (cuda::StepBlock): with it the step
   // decides the domain exits and the neighbour rebuild, so one host copy per step suffices.
@@ -185,8 +188,9 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   const BondArrays<T>& b = s_.bonds;
 
   PBPM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
-  PBPM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&hostBlock_), sizeof(cuda::StepBlock)));
+  PBPM_CUDA_CHECK(cudaHostAlloc(reinterpret_cast<void**>(&hostBlock_), sizeof(cuda::StepBlock), cudaHostAllocMapped));
   std::memset(hostBlock_, 0, sizeof(cuda::StepBlock));
+  PBPM_CUDA_CHECK(cudaHostGetDevicePointer(reinterpret_cast<void**>(&deviceHostBlock_), hostBlock_, 0));
   dBondStart_.upload(setup_.bonds.start, stream_);
   dBondEntry_.upload(setup_.bonds.entry, stream_);
   {
@@ -406,9 +410,14 @@ template <class T>
 void CudaBackend<T>::finish(StepStats& out) {
   const std::size_t walls = s_.walls.size();
   const int fields = cuda::kSumWall + 3 * static_cast<int>(walls);
-  cuda::launchReducePartials(gatherPartial_.data(), fields, cuda::gatherBlocks(static_cast<std::uint32_t>(s_.particles.size())),
-                             cuda::kSumMotion, blockSums(), block_.data() + (blk_ ^ 1), stream_);
-  readBlock();
+  if (s_.particles.size() == 0) {  // no gather ran: sums are zero, the block is read with a copy
+    cuda::launchReducePartials(gatherPartial_.data(), fields, 0, cuda::kSumMotion, blockSums(), block_.data() + (blk_ ^ 1),
+                               stream_);
+    readBlock();
+  } else {  // the gather's last block published the block into hostBlock_
+    PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));
+    ++syncs_;
+  }
   const cuda::StepBlock& r = *hostBlock_;
   nextDisp2Bits_ = r.nextDisp2Bits;
   nextGrowthBits_ = r.nextGrowthBits;

@@ -207,6 +207,8 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
   return g;
 }
 
+__device__ inline double combine(double a, double b, bool isMax) { return isMax ? fmax(a, b) : a + b; }
+
 __device__ inline double warpSum(double v) {
   for (int o = 16; o > 0; o >>= 1) v += __shfl_down_sync(0xffffffffu, v, o);
   return v;
@@ -285,13 +287,54 @@ __global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoa
     for (int w = 1; w < kWarps; ++w) acc = f == kSumMotion ? fmax(acc, sh[f][w]) : acc + sh[f][w];
     partial[std::size_t(f) * gridDim.x + blockIdx.x] = acc;
   }
-  if (!next.track && !next.bounded) return;
-  const double disp2 = warpMax(g.next.disp2), growth = warpMax(g.next.growth);
-  const unsigned leaving = __reduce_add_sync(0xffffffffu, g.next.leaving);
-  if ((threadIdx.x & 31u) == 0) {
-    atomicMaxNonNegative(&next.block->nextDisp2Bits, disp2);
-    atomicMaxNonNegative(&next.block->nextGrowthBits, growth);
-    if (leaving) atomicAdd(&next.block->nextLeaving, leaving);
+  if (next.track || next.bounded) {  // uniform over the grid
+    const double disp2 = warpMax(g.next.disp2), growth = warpMax(g.next.growth);
+    const unsigned leaving = __reduce_add_sync(0xffffffffu, g.next.leaving);
+    if ((threadIdx.x & 31u) == 0) {
+      atomicMaxNonNegative(&next.block->nextDisp2Bits, disp2);
+      atomicMaxNonNegative(&next.block->nextGrowthBits, growth);
+      if (leaving) atomicAdd(&next.block->nextLeaving, leaving);
+    }
+  }
+  // The last block to finish reduces every block's partial sums and publishes the step's block.
+  __shared__ bool last;
+  __threadfence();
+  __syncthreads();
+  if (threadIdx.x == 0) last = atomicAdd(&next.block->blocksDone, 1u) == gridDim.x - 1;
+  __syncthreads();
+  if (!last) return;
+  __threadfence();
+  __shared__ double red[kThreads];
+  for (int f = 0; f < fields; ++f) {
+    const bool isMax = f == kSumMotion;
+    const double* col = partial + std::size_t(f) * gridDim.x;
+    double acc = 0.0;
+    for (unsigned b = threadIdx.x; b < gridDim.x; b += kThreads) acc = combine(acc, __ldcg(col + b), isMax);
+    red[threadIdx.x] = acc;
+    __syncthreads();
+    for (unsigned s = kThreads / 2; s > 0; s >>= 1) {
+      if (threadIdx.x < s) red[threadIdx.x] = combine(red[threadIdx.x], red[threadIdx.x + s], isMax);
+      __syncthreads();
+    }
+    if (threadIdx.x == 0) next.block->sums[f] = red[0];
+    __syncthreads();
+  }
+  if (threadIdx.x == 0) {
+    __threadfence();
+    StepBlock out;
+    const volatile StepBlock* src = next.block;
+    for (int f = 0; f < kSumFields; ++f) out.sums[f] = src->sums[f];
+    out.maxDisp2Bits = src->maxDisp2Bits;
+    out.maxGrowthBits = src->maxGrowthBits;
+    out.nextDisp2Bits = src->nextDisp2Bits;
+    out.nextGrowthBits = src->nextGrowthBits;
+    out.leaving = src->leaving;
+    out.broken = src->broken;
+    out.nextLeaving = src->nextLeaving;
+    out.blocksDone = src->blocksDone;
+    *next.publish = out;
+    __threadfence_system();
+    *next.clear = StepBlock{};
   }
 }
 
@@ -330,7 +373,6 @@ __global__ void particleEnergyKernel(ParticleView<T> p, WallSet<T> walls, const 
 
 // Stage 1: block (chunk c, field f) reduces a fixed contiguous chunk; stage 2 reduces the chunks.
 // Fixed shapes and a fixed tree: the same result on every run and every card of this kind.
-__device__ inline double combine(double a, double b, bool isMax) { return isMax ? fmax(a, b) : a + b; }
 
 __global__ void reduceStage1(const double* in, std::uint32_t n, int maxField, double* partial) {
   __shared__ double sh[kThreads];

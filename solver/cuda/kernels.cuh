@@ -103,13 +103,15 @@ inline constexpr int kSumFields = 4 + 3 * kMaxWalls;
 // maxDisp2Bits/maxGrowthBits/leaving: measured by a stand-alone drift (the first step after an
 // upload); next*: measured by the gather, which performs the next step's drift itself (NextDrift),
 // so that the host decides the neighbour rebuild and domain exits of the next step from this one
-// copy. The backend keeps two blocks and alternates them; the final reduction of a step zeroes
-// the other one for the next step (no memset per step).
+// block. The backend keeps two blocks and alternates them; the last gather block of a step reduces
+// the blocks' partial sums, writes the finished block straight into mapped pinned host memory (no
+// copy per step) and zeroes the other block for the next step (no memset per step).
 struct StepBlock {
   double sums[kSumFields];
   unsigned long long maxDisp2Bits, maxGrowthBits;
   unsigned long long nextDisp2Bits, nextGrowthBits;
   unsigned int leaving, broken, nextLeaving;
+  unsigned int blocksDone;  // gather blocks finished (the last one reduces and publishes)
 };
 
 // The drift of the next step, performed by the gather kernel right after the second half kick
@@ -126,7 +128,9 @@ struct NextDrift {
   Vec3<T> lo, hi;
   std::uint8_t* leaving;
   T dt, half;                 // the step's dt and dt/2 (also in prime(), whose force pass has dt = 0)
-  StepBlock* block;
+  StepBlock* block;           // this step's (device)
+  StepBlock* clear;           // the next step's (device): zeroed by the last gather block
+  StepBlock* publish;         // mapped pinned host memory: the finished block
 };
 
 struct DeviceBreak {
@@ -143,7 +147,9 @@ void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, DampingParams<T> dam
                  cudaStream_t s);
 // Gather + walls + second half kick + the next step's drift; reverse: particles in descending
 // order (the bond kernel wrote the loads of the last particles last: they are still in L2).
-// Block b writes its partial sums of the step's fields to partial[field * gatherBlocks(n) + b].
+// Block b writes its partial sums of the step's fields to partial[field * gatherBlocks(n) + b];
+// the last block to finish reduces them in a fixed order into next.block->sums and publishes the
+// block (NextDrift::publish).
 inline unsigned gatherBlocks(std::uint32_t n) { return static_cast<unsigned>((std::size_t(n) + kThreads - 1) / kThreads); }
 template <class T>
 void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, const PairView<T>& pairs, bool usePairs,
