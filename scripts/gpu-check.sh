@@ -6,6 +6,7 @@
 # -> GPU bench -> CPU bench (16 threads) -> summary. A failed stage never stops the later ones; each
 # stage gets a timeout taken from one overall deadline (default 470 s, CHECK_BUDGET_S to change)
 # so the whole run ends within ~8 minutes. Logs and JSON go to $OUT (./gpu-check-out without it).
+# SKIP="precision cpu" leaves out the precision study and the CPU benchmark.
 set -u
 OUT=${OUT:-$PWD/gpu-check-out}
 mkdir -p "$OUT"
@@ -91,12 +92,13 @@ if [ -x build-gpu/bench/solver/bench_gpu_step ]; then
     > "$OUT/bench_gpu_compression.json" 2> "$OUT/bench_gpu_compression.err" \
     && status bench-gpu-cmp ok || status bench-gpu-cmp FAILED "rc $?; see bench_gpu_compression.err"
 fi
-if [ -x build-gpu/bench/solver/bench_precision ]; then
+skip() { case " ${SKIP:-} " in *" $1 "*) return 0 ;; esac; return 1; }  # SKIP="precision cpu"
+if [ -x build-gpu/bench/solver/bench_precision ] && ! skip precision; then
   timeout "$(budget 90 30)" build-gpu/bench/solver/bench_precision --side 31 --steps 2000 \
     > "$OUT/bench_precision.json" 2> "$OUT/bench_precision.err" \
     && status precision ok || status precision FAILED "rc $?; see bench_precision.err"
 fi
-if [ -x build-gpu/bench/solver/bench_cpu_step ]; then
+if [ -x build-gpu/bench/solver/bench_cpu_step ] && ! skip cpu; then
   timeout "$(budget 90 10)" build-gpu/bench/solver/bench_cpu_step --threads 16 --steps 30 > "$OUT/bench_cpu.json" \
     2> "$OUT/bench_cpu.err" && status bench-cpu ok || status bench-cpu FAILED "rc $?; see bench_cpu.err"
 else
