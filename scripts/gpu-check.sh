@@ -130,7 +130,8 @@ fi
 if [ "${PROFILE:-0}" = 1 ] && command -v ncu > /dev/null && [ -x build-gpu/bench/solver/bench_gpu_step ]; then
   # 3 kernels per step (bond loads, gather, final reduction; pair loads when pairs are listed);
   # float-staged, float-entry: the other bond-load layouts (PELLETBPM_CUDA_BOND_LOADS) for comparison
-  for variant in float double float-staged float-entry; do
+  # NCU_VARIANTS: precision[-layout] list (default "float double float-staged float-entry")
+  for variant in ${NCU_VARIANTS:-float double float-staged float-entry}; do
     prec=${variant%%-*}
     layout=bond; [ "$variant" != "$prec" ] && layout=${variant#*-}
     PELLETBPM_CUDA_BOND_LOADS=$layout timeout "$(budget 90 20)" ncu --clock-control none --launch-skip 150 --launch-count 8 \
@@ -139,11 +140,10 @@ if [ "${PROFILE:-0}" = 1 ] && command -v ncu > /dev/null && [ -x build-gpu/bench
       > "$OUT/ncu_$variant.csv" 2> "$OUT/ncu_$variant.err" && status "ncu $variant" ok || status "ncu $variant" FAILED "see ncu_$variant.err"
   done
   python3 - "$OUT" << 'PY' || true
-import csv, io, os, sys, collections
+import csv, glob, io, os, sys, collections
 out = sys.argv[1]
-for prec in ("float", "double", "float-staged", "float-entry"):
-    path = os.path.join(out, f"ncu_{prec}.csv")
-    if not os.path.exists(path): continue
+for path in sorted(glob.glob(os.path.join(out, "ncu_*.csv"))):
+    prec = os.path.basename(path)[4:-4]
     text = open(path).read()
     start = text.find('"ID"')
     if start < 0: print(prec, "no ncu table"); continue
