@@ -130,8 +130,7 @@ fi
 if [ "${PROFILE:-0}" = 1 ] && command -v ncu > /dev/null && [ -x build-gpu/bench/solver/bench_gpu_step ]; then
   # 3 kernels per step (bond loads, gather, final reduction; pair loads when pairs are listed);
   # float-staged, float-entry: the other bond-load layouts (PELLETBPM_CUDA_BOND_LOADS) for comparison
-  # NCU_VARIANTS: precision[-layout] list (default "float double float-staged float-entry")
-  for variant in ${NCU_VARIANTS:-float double float-staged float-entry}; do
+  for variant in float double float-staged float-entry; do
     prec=${variant%%-*}
     layout=bond; [ "$variant" != "$prec" ] && layout=${variant#*-}
     PELLETBPM_CUDA_BOND_LOADS=$layout timeout "$(budget 90 20)" ncu --clock-control none --launch-skip 150 --launch-count 8 \
@@ -140,10 +139,11 @@ if [ "${PROFILE:-0}" = 1 ] && command -v ncu > /dev/null && [ -x build-gpu/bench
       > "$OUT/ncu_$variant.csv" 2> "$OUT/ncu_$variant.err" && status "ncu $variant" ok || status "ncu $variant" FAILED "see ncu_$variant.err"
   done
   python3 - "$OUT" << 'PY' || true
-import csv, glob, io, os, sys, collections
+import csv, io, os, sys, collections
 out = sys.argv[1]
-for path in sorted(glob.glob(os.path.join(out, "ncu_*.csv"))):
-    prec = os.path.basename(path)[4:-4]
+for prec in ("float", "double", "float-staged", "float-entry"):
+    path = os.path.join(out, f"ncu_{prec}.csv")
+    if not os.path.exists(path): continue
     text = open(path).read()
     start = text.find('"ID"')
     if start < 0: print(prec, "no ncu table"); continue

@@ -40,10 +40,10 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   BondHistory<T> h{b.shear[k], b.bending[k], b.torsion[k]};
   // entry order: this bond's i- and j-entries; bond order: its record (force on j, torques on i, j)
   const uint2 slot = load.entryOrder ? reinterpret_cast<const uint2*>(load.slot)[k] : uint2{0, 0};
-  Vec3<T>* rec = load.force + load.strideBond * std::size_t(k);  // rec[c * strideComp]: component c
+  Vec3<T>* rec = load.force + 3 * std::size_t(k);
   if (status != kBondIntact) {
     if (load.entryOrder) load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
-    else rec[0] = rec[load.strideComp] = rec[2 * load.strideComp] = zero3<T>();
+    else rec[0] = rec[1] = rec[2] = zero3<T>();
     return;
   }
   const std::uint32_t i = q.i, j = q.j;
@@ -57,7 +57,7 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   if (mode != kBondIntact) {
     b.status[k] = mode;
     if (load.entryOrder) load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
-    else rec[0] = rec[load.strideComp] = rec[2 * load.strideComp] = zero3<T>();
+    else rec[0] = rec[1] = rec[2] = zero3<T>();
     const unsigned e = atomicAdd(&block->broken, 1u);
     events[e] = {k, mode, vec3Cast<double>(p.x[i] + p.x[j]) * 0.5};
     return;
@@ -69,8 +69,8 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
     load.torque[slot.y] = l.torqueJ;
   } else {
     rec[0] = l.forceJ;
-    rec[load.strideComp] = l.torqueI;
-    rec[2 * load.strideComp] = l.torqueJ;
+    rec[1] = l.torqueI;
+    rec[2] = l.torqueJ;
   }
 }
 

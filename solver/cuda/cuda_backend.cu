@@ -140,7 +140,6 @@ private:
   // bench/NOTES.md: the entry layout's scattered writes cost more than its contiguous reads save).
   bool entryLoads_ = false;
   bool stagedLoads_ = false;  // entry layout read through shared memory (staged) or directly (entry)
-  bool soaLoads_ = false;     // bond layout as three arrays (soa) instead of records (bond)
 
   DeviceArray<Vec3<T>> x_[2], v_[2], w_[2];
   DeviceArray<Vec3<T>> f_, t_;
@@ -216,10 +215,9 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   }
   if (const char* layout = std::getenv("PELLETBPM_CUDA_BOND_LOADS")) {
     const std::string o = layout;
-    if (o != "staged" && o != "entry" && o != "bond" && o != "soa")
-      throw std::runtime_error("PELLETBPM_CUDA_BOND_LOADS: expected bond, soa, staged or entry, got '" + o + "'");
-    entryLoads_ = o == "staged" || o == "entry";
-    soaLoads_ = o == "soa";
+    if (o != "staged" && o != "entry" && o != "bond")
+      throw std::runtime_error("PELLETBPM_CUDA_BOND_LOADS: expected staged, entry or bond, got '" + o + "'");
+    entryLoads_ = o != "bond";
     stagedLoads_ = o == "staged";
   }
   partial_.resize(std::size_t(cuda::kReduceChunks) * cuda::kSumFields);
@@ -396,8 +394,7 @@ template <class T>
 void CudaBackend<T>::forces(T dt, bool kick) {
   const cuda::ParticleView<T> p = particles();
   const cuda::TableView<T> tab = tables();
-  const cuda::LoadView<T> bl{eForce_.data(), eTorque_.data(), dBondSlot_.data(), entryLoads_, stagedLoads_,
-                             std::size_t(soaLoads_ ? 1 : 3), soaLoads_ ? s_.bonds.size() : std::size_t(1)};
+  const cuda::LoadView<T> bl{eForce_.data(), eTorque_.data(), dBondSlot_.data(), entryLoads_, stagedLoads_};
   cuda::launchBondLoads<T>(p, bonds(), bl, tab, dt, events_.data(), block(), stream_);
   const cuda::PairView<T> c = pairs();
   if (setup_.contacts) cuda::launchPairLoads<T>(p, c, tab, dt, stream_);

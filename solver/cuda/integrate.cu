@@ -139,9 +139,9 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
       for (int u = 0; u < kBatch; ++u) entry[u] = csr.entry[e + u];
 #pragma unroll
       for (int u = 0; u < kBatch; ++u) {
-        const Vec3<T>* rec = bondLoad.force + bondLoad.strideBond * std::size_t(entry[u] >> 1);
+        const Vec3<T>* rec = bondLoad.force + 3 * std::size_t(entry[u] >> 1);
         bf[u] = rec[0];
-        bt[u] = rec[(1 + (entry[u] & 1u)) * bondLoad.strideComp];
+        bt[u] = rec[1 + (entry[u] & 1u)];
       }
 #pragma unroll
       for (int u = 0; u < kBatch; ++u) {
@@ -152,10 +152,10 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
     }
     for (; e < eEnd; ++e) {
       const std::uint32_t entry = csr.entry[e];
-      const Vec3<T>* rec = bondLoad.force + bondLoad.strideBond * std::size_t(entry >> 1);
+      const Vec3<T>* rec = bondLoad.force + 3 * std::size_t(entry >> 1);
       if (entry & 1u) f += rec[0];
       else f -= rec[0];
-      t += rec[(1 + (entry & 1u)) * bondLoad.strideComp];
+      t += rec[1 + (entry & 1u)];
     }
   }
   if (usePairs) {

@@ -54,10 +54,6 @@ struct LoadView {
   const std::uint32_t* slot;
   bool entryOrder;
   bool staged;  // entry order: the gather reads them through shared memory (coalesced chunks)
-  // bond order: component c (0 force on j, 1 torque on i, 2 torque on j) of bond b at
-  // force[b * strideBond + c * strideComp]: records (3, 1; PELLETBPM_CUDA_BOND_LOADS=bond) or three
-  // arrays (1, bonds; =soa)
-  std::size_t strideBond, strideComp;
 };
 
 // Particle -> bond CSR: entries 2 b + (1 if the particle is the bond's j), as the CPU backend's.

@@ -181,7 +181,7 @@ TEST(CudaBackend, EveryLoadLayoutAndGatherOrderGivesTheCpuTrajectory) {
   StepStats cs;
   cpu.prime(cs);
   for (int s = 0; s < 60; ++s) cpu.step(cs);
-  for (const char* layout : {"staged", "entry", "bond", "soa"})
+  for (const char* layout : {"staged", "entry", "bond"})
     for (const char* order : {"reverse", "forward"}) {
       setenv("PELLETBPM_CUDA_BOND_LOADS", layout, 1);
       setenv("PELLETBPM_CUDA_GATHER_ORDER", order, 1);
