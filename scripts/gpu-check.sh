@@ -102,7 +102,7 @@ if [ -x build-gpu/bench/solver/bench_cpu_step ] && ! skip cpu; then
   timeout "$(budget 90 10)" build-gpu/bench/solver/bench_cpu_step --threads 16 --steps 30 > "$OUT/bench_cpu.json" \
     2> "$OUT/bench_cpu.err" && status bench-cpu ok || status bench-cpu FAILED "rc $?; see bench_cpu.err"
 else
-  status bench-cpu SKIPPED "not built"
+  status bench-cpu SKIPPED "$(skip cpu && echo 'SKIP=cpu' || echo 'not built')"
 fi
 
 # 5a. bond-kernel occupancy variant (BOND_VARIANT="DOUBLE FLOAT": resident blocks per SM asked of
