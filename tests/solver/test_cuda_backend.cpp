@@ -199,6 +199,22 @@ TEST(CudaBackend, EveryLoadLayoutAndGatherOrderGivesTheCpuTrajectory) {
   unsetenv("PELLETBPM_CUDA_GATHER_ORDER");
 }
 
+// The first step after an upload without prime() runs the drift as its own kernel (the gather has
+// not made the next drift yet): the CPU's step on the same zero initial forces.
+TEST(CudaBackend, StepWithoutPrimeRunsTheStandAloneDrift) {
+  SKIP_WITHOUT_GPU();
+  Pair<double> p(randomScene(8, 8, 8, 17));
+  for (int s = 0; s < 20; ++s) {
+    p.cpu->step(p.cpuStats);
+    p.gpu->step(p.gpuStats);
+    expectSameEvents(p.cpuStats, p.gpuStats, p.cpuState.step);
+  }
+  p.gpu->syncToHost();
+  EXPECT_LE(maxDiff(p.gpuState.particles.position, p.cpuState.particles.position), 1e-9 * test::kRadius);
+  EXPECT_LE(maxDiff(p.gpuState.particles.velocity, p.cpuState.particles.velocity),
+            1e-9 * std::max(1e-30, maxNorm(p.cpuState.particles.velocity)));
+}
+
 TEST(CudaBackend, FloatBackendAgreesWithinItsTolerance) {
   SKIP_WITHOUT_GPU();
   const Scene scene = randomScene(12, 12, 12, 5);
