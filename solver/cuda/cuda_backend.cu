@@ -323,7 +323,9 @@ void CudaBackend<T>::step(StepStats& out) {
   blk_ ^= 1;  // zeroed by the last step's final reduction
   if (!nextValid_) {
     // First step after an upload without prime(): the drift runs on its own and is measured here.
-    cuda::launchDrift<T>(particles(), setup_.gravity, tables_.damping, nextDrift(), stream_);
+    cuda::NextDrift<T> drift = nextDrift();
+    drift.track = drift.track && !rebuildRequested_;  // as the CPU: no list built yet to measure against
+    cuda::launchDrift<T>(particles(), setup_.gravity, tables_.damping, drift, stream_);
     readBlock();
     nextDisp2Bits_ = hostBlock_->maxDisp2Bits;
     nextGrowthBits_ = hostBlock_->maxGrowthBits;
