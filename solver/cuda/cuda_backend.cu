@@ -7,7 +7,8 @@
 // displacement since the last neighbour build, which decide the next step's removals and rebuild
 // exactly as the CPU's drift measurement does; the break events only if there are any). The
 // gather performs the next step's drift (cuda::NextDrift) into the second of two position /
-// velocity buffers, so a step is: bond loads, pair loads, gather, final reduction, one copy.
+// velocity buffers, and its last block writes the StepBlock into mapped pinned host memory, so a
+// step is: bond loads, pair loads (with contacts), gather, one cudaStreamSynchronize.
 #include "solver/cuda/cuda_backend.h"
 
 #include <algorithm>
@@ -128,7 +129,7 @@ private:
   cuda::StepBlock* deviceHostBlock_ = nullptr;  // its device address
   std::uint64_t syncs_ = 0;
   // What the last gather's drift of the next step measured (cuda::StepBlock): with it the step
-  // decides the domain exits and the neighbour rebuild, so one host copy per step suffices.
+  // decides the domain exits and the neighbour rebuild, so one host sync per step suffices.
   unsigned long long nextDisp2Bits_ = 0, nextGrowthBits_ = 0;
   unsigned nextLeaving_ = 0;
   bool nextValid_ = false;  // x_/v_/w_[cur_ ^ 1] hold the next drift (false after an upload)
