@@ -23,6 +23,18 @@ __device__ inline Vec3<T> zero3() {
 #ifndef PBPM_BOND_MIN_BLOCKS_FLOAT
 #define PBPM_BOND_MIN_BLOCKS_FLOAT 1
 #endif
+// A bond that does not act this step leaves zero loads (entry order: at both of its entries; bond
+// order: its record).
+template <class T>
+__device__ inline void zeroLoads(const LoadView<T>& load, std::uint32_t k, uint2 slot) {
+  if (load.entryOrder) {
+    load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
+  } else {
+    Vec3<T>* rec = bondRecord(load, k);
+    rec[0] = rec[1] = rec[2] = zero3<T>();
+  }
+}
+
 template <class T>
 inline constexpr int kBondMinBlocks = sizeof(T) == 8 ? PBPM_BOND_MIN_BLOCKS_DOUBLE : PBPM_BOND_MIN_BLOCKS_FLOAT;
 
@@ -40,10 +52,8 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   BondHistory<T> h{b.shear[k], b.bending[k], b.torsion[k]};
   // entry order: this bond's i- and j-entries; bond order: its record (force on j, torques on i, j)
   const uint2 slot = load.entryOrder ? reinterpret_cast<const uint2*>(load.slot)[k] : uint2{0, 0};
-  Vec3<T>* rec = load.force + 3 * std::size_t(k);
   if (status != kBondIntact) {
-    if (load.entryOrder) load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
-    else rec[0] = rec[1] = rec[2] = zero3<T>();
+    zeroLoads(load, k, slot);
     return;
   }
   const std::uint32_t i = q.i, j = q.j;
@@ -56,8 +66,7 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   const std::uint8_t mode = bondBreakage(par, bondStress(radius, l.normalForce, h));
   if (mode != kBondIntact) {
     b.status[k] = mode;
-    if (load.entryOrder) load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
-    else rec[0] = rec[1] = rec[2] = zero3<T>();
+    zeroLoads(load, k, slot);
     const unsigned e = atomicAdd(&block->broken, 1u);
     events[e] = {k, mode, vec3Cast<double>(p.x[i] + p.x[j]) * 0.5};
     return;
@@ -68,6 +77,7 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
     load.torque[slot.x] = l.torqueI;
     load.torque[slot.y] = l.torqueJ;
   } else {
+    Vec3<T>* rec = bondRecord(load, k);
     rec[0] = l.forceJ;
     rec[1] = l.torqueI;
     rec[2] = l.torqueJ;

@@ -100,7 +100,6 @@ private:
     return ws;
   }
   cuda::StepBlock* block() { return block_.data() + blk_; }  // this step's
-  double* blockSums() { return reinterpret_cast<double*>(block()); }  // sums is the first member
   cuda::NextDrift<T> nextDrift() {
     const int o = cur_ ^ 1;
     return {x_[o].data(),
@@ -412,10 +411,8 @@ void CudaBackend<T>::forces(T dt, bool kick) {
 template <class T>
 void CudaBackend<T>::finish(StepStats& out) {
   const std::size_t walls = s_.walls.size();
-  const int fields = cuda::kSumWall + 3 * static_cast<int>(walls);
-  if (s_.particles.size() == 0) {  // no gather ran: sums are zero, the block is read with a copy
-    cuda::launchReducePartials(gatherPartial_.data(), fields, 0, cuda::kSumMotion, blockSums(), block_.data() + (blk_ ^ 1),
-                               stream_);
+  if (s_.particles.size() == 0) {  // no gather ran: this block's sums stay zero; zero the next one, copy
+    PBPM_CUDA_CHECK(cudaMemsetAsync(block_.data() + (blk_ ^ 1), 0, sizeof(cuda::StepBlock), stream_));
     readBlock();
   } else {  // the gather's last block published the block into hostBlock_
     PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));

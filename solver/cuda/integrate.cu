@@ -23,58 +23,23 @@ __device__ inline void atomicMaxNonNegative(unsigned long long* where, double v)
   if (v > 0.0) atomicMax(where, static_cast<unsigned long long>(__double_as_longlong(v)));
 }
 
-// Stand-alone drift from p's buffers into next's (CpuBackend::step's first half kick and x + v dt).
-template <class T>
-__global__ void driftKernel(ParticleView<T> p, Vec3<T> gravity, DampingParams<T> damping, NextDrift<T> next) {
-  const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  double disp2 = 0.0, growth = 0.0;
-  if (k < p.n) {
-    Vec3<T> x = p.x[k], v = p.v[k], w = p.w[k];
-    if (p.flags[k] & kParticleActive) {
-      if (!(p.flags[k] & kParticlePrescribed)) {
-        v = halfKick(v, p.f[k] + gravity * p.mass[k], T(1) / p.mass[k], next.half, damping, false);
-        w = halfKick(w, p.t[k], T(1) / p.inertia[k], next.half, damping, false);
-      }
-      x = x + v * next.dt;
-      if (next.bounded && !(x.x >= next.lo.x && x.x <= next.hi.x && x.y >= next.lo.y && x.y <= next.hi.y &&
-                            x.z >= next.lo.z && x.z <= next.hi.z)) {
-        next.leaving[k] = 1;
-        atomicAdd(&next.block->leaving, 1u);
-      }
-      if (next.track) {
-        disp2 = double(norm2(x - next.xBuild[k]));
-        growth = fmax(0.0, double(p.radius[k] - next.rBuild[k]));
-      }
-    }
-    next.x[k] = x;
-    next.v[k] = v;
-    next.w[k] = w;
-  }
-  if (!next.track) return;  // uniform over the grid: the whole warp leaves together
-  disp2 = warpMax(disp2);
-  growth = warpMax(growth);
-  if ((threadIdx.x & 31u) == 0) {
-    atomicMaxNonNegative(&next.block->maxDisp2Bits, disp2);
-    atomicMaxNonNegative(&next.block->maxGrowthBits, growth);
-  }
-}
-
 // What the next drift of a particle measured (see StepBlock).
 struct Predicted {
   double disp2 = 0.0, growth = 0.0;
   unsigned leaving = 0;
 };
 
-// The next step's drift of particle k from its full-step v, w and this step's force and torque:
-// driftKernel's operations on the same values, written to next's buffers.
+// The drift of particle k from its full-step v, w and the force and torque on it (CpuBackend::step's
+// first half kick and x + v dt, the same operations), written to next's buffers, with what it
+// measures: the one drift of the stand-alone kernel and of the gather.
 template <class T>
 __device__ inline Predicted nextDrift(const ParticleView<T>& p, std::uint32_t k, Vec3<T> v, Vec3<T> w, Vec3<T> force,
-                                      Vec3<T> torque, Vec3<T> weight, const TableView<T>& tables, bool prescribed,
+                                      Vec3<T> torque, Vec3<T> weight, const DampingParams<T>& damping, bool prescribed,
                                       const NextDrift<T>& next) {
   Predicted r;
   if (!prescribed) {
-    v = halfKick(v, force + weight, T(1) / p.mass[k], next.half, tables.damping, false);
-    w = halfKick(w, torque, T(1) / p.inertia[k], next.half, tables.damping, false);
+    v = halfKick(v, force + weight, T(1) / p.mass[k], next.half, damping, false);
+    w = halfKick(w, torque, T(1) / p.inertia[k], next.half, damping, false);
   }
   const Vec3<T> x = p.x[k] + v * next.dt;
   next.x[k] = x;
@@ -92,6 +57,36 @@ __device__ inline Predicted nextDrift(const ParticleView<T>& p, std::uint32_t k,
   return r;
 }
 
+// A removed particle stays where it left, at rest: its next state is its current one.
+template <class T>
+__device__ inline void stayInPlace(const ParticleView<T>& p, std::uint32_t k, const NextDrift<T>& next) {
+  next.x[k] = p.x[k];
+  next.v[k] = p.v[k];
+  next.w[k] = p.w[k];
+}
+
+// Stand-alone drift from p's buffers into next's (the first step after an upload), measured into
+// next.block's leaving / maxDisp2Bits / maxGrowthBits.
+template <class T>
+__global__ void driftKernel(ParticleView<T> p, Vec3<T> gravity, DampingParams<T> damping, NextDrift<T> next) {
+  const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  Predicted r;
+  if (k < p.n) {
+    if (p.flags[k] & kParticleActive)
+      r = nextDrift(p, k, p.v[k], p.w[k], p.f[k], p.t[k], gravity * p.mass[k], damping,
+                    (p.flags[k] & kParticlePrescribed) != 0, next);
+    else
+      stayInPlace(p, k, next);
+  }
+  if (r.leaving) atomicAdd(&next.block->leaving, 1u);
+  if (!next.track) return;  // uniform over the grid: the whole warp leaves together
+  const double disp2 = warpMax(r.disp2), growth = warpMax(r.growth);
+  if ((threadIdx.x & 31u) == 0) {
+    atomicMaxNonNegative(&next.block->maxDisp2Bits, disp2);
+    atomicMaxNonNegative(&next.block->maxGrowthBits, growth);
+  }
+}
+
 // The per-particle terms of the step's sums (kSumKinetic .. kSumMotion; the wall forces go to the
 // caller's array) and the next drift's measurements.
 struct Gathered {
@@ -107,10 +102,8 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
                                      Vec3<T> fStaged, Vec3<T> tStaged) {
   const int nw = walls.count;
   Gathered g;
-  if (!(p.flags[k] & kParticleActive)) {  // a removed particle stays where it left, at rest
-    next.x[k] = p.x[k];
-    next.v[k] = p.v[k];
-    next.w[k] = p.w[k];
+  if (!(p.flags[k] & kParticleActive)) {
+    stayInPlace(p, k, next);
     for (int f = 0; f < 3 * nw; ++f) wallForce[f] = 0.0;
     return g;
   }
@@ -139,7 +132,7 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
       for (int u = 0; u < kBatch; ++u) entry[u] = csr.entry[e + u];
 #pragma unroll
       for (int u = 0; u < kBatch; ++u) {
-        const Vec3<T>* rec = bondLoad.force + 3 * std::size_t(entry[u] >> 1);
+        const Vec3<T>* rec = bondRecord(bondLoad, entry[u] >> 1);
         bf[u] = rec[0];
         bt[u] = rec[1 + (entry[u] & 1u)];
       }
@@ -152,7 +145,7 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
     }
     for (; e < eEnd; ++e) {
       const std::uint32_t entry = csr.entry[e];
-      const Vec3<T>* rec = bondLoad.force + 3 * std::size_t(entry >> 1);
+      const Vec3<T>* rec = bondRecord(bondLoad, entry >> 1);
       if (entry & 1u) f += rec[0];
       else f -= rec[0];
       t += rec[1 + (entry & 1u)];
@@ -188,7 +181,7 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
   const Vec3<T> weight = gravity * p.mass[k];
   if (p.flags[k] & kParticlePrescribed) {
     g.power = fabs(double(dot(f, p.v[k]) + dot(t, p.w[k])));
-    g.next = nextDrift(p, k, p.v[k], p.w[k], f, t, weight, tables, true, next);
+    g.next = nextDrift(p, k, p.v[k], p.w[k], f, t, weight, tables.damping, true, next);
     return g;
   }
   Vec3<T> v = p.v[k], om = p.w[k];
@@ -203,11 +196,25 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
   g.rotational = rot;
   g.power = fabs(double(dot(weight, v)));
   g.motion = double(norm2(v)) / (double(p.radius[k]) * double(p.radius[k]));
-  g.next = nextDrift(p, k, v, om, f, t, weight, tables, false, next);
+  g.next = nextDrift(p, k, v, om, f, t, weight, tables.damping, false, next);
   return g;
 }
 
 __device__ inline double combine(double a, double b, bool isMax) { return isMax ? fmax(a, b) : a + b; }
+
+// One value per thread of the block combined by a fixed tree (sum, or max): the same result on
+// every run. sh holds blockDim.x doubles; every thread of the block must call it.
+__device__ inline double blockTree(double v, bool isMax, double* sh) {
+  sh[threadIdx.x] = v;
+  __syncthreads();
+  for (unsigned s = blockDim.x / 2; s > 0; s >>= 1) {
+    if (threadIdx.x < s) sh[threadIdx.x] = combine(sh[threadIdx.x], sh[threadIdx.x + s], isMax);
+    __syncthreads();
+  }
+  const double r = sh[0];
+  __syncthreads();  // sh free for the next call
+  return r;
+}
 
 __device__ inline double warpSum(double v) {
   for (int o = 16; o > 0; o >>= 1) v += __shfl_down_sync(0xffffffffu, v, o);
@@ -310,14 +317,8 @@ __global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoa
     const double* col = partial + std::size_t(f) * gridDim.x;
     double acc = 0.0;
     for (unsigned b = threadIdx.x; b < gridDim.x; b += kThreads) acc = combine(acc, __ldcg(col + b), isMax);
-    red[threadIdx.x] = acc;
-    __syncthreads();
-    for (unsigned s = kThreads / 2; s > 0; s >>= 1) {
-      if (threadIdx.x < s) red[threadIdx.x] = combine(red[threadIdx.x], red[threadIdx.x + s], isMax);
-      __syncthreads();
-    }
-    if (threadIdx.x == 0) next.block->sums[f] = red[0];
-    __syncthreads();
+    acc = blockTree(acc, isMax, red);
+    if (threadIdx.x == 0) next.block->sums[f] = acc;
   }
   if (threadIdx.x == 0) {
     __threadfence();
@@ -383,43 +384,16 @@ __global__ void reduceStage1(const double* in, std::uint32_t n, int maxField, do
   const double* col = in + std::size_t(field) * n;
   double acc = 0.0;
   for (std::size_t i = begin + threadIdx.x; i < end; i += kThreads) acc = combine(acc, col[i], isMax);
-  sh[threadIdx.x] = acc;
-  __syncthreads();
-  for (unsigned s = kThreads / 2; s > 0; s >>= 1) {
-    if (threadIdx.x < s) sh[threadIdx.x] = combine(sh[threadIdx.x], sh[threadIdx.x + s], isMax);
-    __syncthreads();
-  }
-  if (threadIdx.x == 0) partial[std::size_t(field) * kReduceChunks + blockIdx.x] = sh[0];
+  acc = blockTree(acc, isMax, sh);
+  if (threadIdx.x == 0) partial[std::size_t(field) * kReduceChunks + blockIdx.x] = acc;
 }
 
 __global__ void reduceStage2(const double* partial, int maxField, double* out) {
   __shared__ double sh[kReduceChunks];
   const int field = blockIdx.x;
   const bool isMax = field == maxField;
-  sh[threadIdx.x] = partial[std::size_t(field) * kReduceChunks + threadIdx.x];
-  __syncthreads();
-  for (unsigned s = kReduceChunks / 2; s > 0; s >>= 1) {
-    if (threadIdx.x < s) sh[threadIdx.x] = combine(sh[threadIdx.x], sh[threadIdx.x + s], isMax);
-    __syncthreads();
-  }
-  if (threadIdx.x == 0) out[field] = sh[0];
-}
-
-__global__ void reducePartials(const double* partial, unsigned blocks, int maxField, double* out, StepBlock* clear) {
-  __shared__ double sh[kThreads];
-  const int field = blockIdx.x;
-  const bool isMax = field == maxField;
-  const double* col = partial + std::size_t(field) * blocks;
-  double acc = 0.0;
-  for (unsigned b = threadIdx.x; b < blocks; b += kThreads) acc = combine(acc, col[b], isMax);
-  sh[threadIdx.x] = acc;
-  __syncthreads();
-  for (unsigned s = kThreads / 2; s > 0; s >>= 1) {
-    if (threadIdx.x < s) sh[threadIdx.x] = combine(sh[threadIdx.x], sh[threadIdx.x + s], isMax);
-    __syncthreads();
-  }
-  if (threadIdx.x == 0) out[field] = sh[0];
-  if (clear && field == 0 && threadIdx.x == 0) *clear = StepBlock{};
+  const double r = blockTree(partial[std::size_t(field) * kReduceChunks + threadIdx.x], isMax, sh);
+  if (threadIdx.x == 0) out[field] = r;
 }
 
 }  // namespace
@@ -439,13 +413,6 @@ void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, c
   if (p.n == 0) return;
   gatherKernel<T><<<gatherBlocks(p.n), kThreads, 0, s>>>(p, csr, bondLoad, pairs, usePairs, walls, wallShear, tables,
                                                          gravity, dt, half, kick, reverse, next, partial);
-  PBPM_CUDA_LAUNCHED();
-}
-
-void launchReducePartials(const double* partial, int fields, unsigned blocks, int maxField, double* out,
-                          StepBlock* clear, cudaStream_t s) {
-  if (fields == 0) return;
-  reducePartials<<<fields, kThreads, 0, s>>>(partial, blocks, maxField, out, clear);
   PBPM_CUDA_LAUNCHED();
 }
 

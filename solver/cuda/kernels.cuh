@@ -56,6 +56,12 @@ struct LoadView {
   bool staged;  // entry order: the gather reads them through shared memory (coalesced chunks)
 };
 
+// Bond order: the record of bond b (force on j, torque on i, torque on j).
+template <class T>
+__device__ inline Vec3<T>* bondRecord(const LoadView<T>& load, std::uint32_t b) {
+  return load.force + 3 * std::size_t(b);
+}
+
 // Particle -> bond CSR: entries 2 b + (1 if the particle is the bond's j), as the CPU backend's.
 struct BondCsr {
   const std::uint32_t *start, *entry;
@@ -155,10 +161,6 @@ template <class T>
 void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, const PairView<T>& pairs, bool usePairs,
                   const WallSet<T>& walls, Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt,
                   T half, bool kick, bool reverse, const NextDrift<T>& next, double* partial, cudaStream_t s);
-// Second stage of the gather's sums: out[f] = sum (max for maxField) of partial[f * blocks + b]
-// over b, in a fixed order; zeroes *clear (the other StepBlock) for the next step.
-void launchReducePartials(const double* partial, int fields, unsigned blocks, int maxField, double* out,
-                          StepBlock* clear, cudaStream_t s);
 template <class T>
 void launchClearRemoved(const ParticleView<T>& p, const std::uint32_t* idx, std::uint32_t count, cudaStream_t s);
 template <class T>
