@@ -8,16 +8,13 @@
 #include "common/error.h"
 #include "imaging/dense_reference.h"
 #include "imaging/vdb_io.h"
+#include "scratch_dir.h"
 
 using namespace pbpm;
 namespace fs = std::filesystem;
 
 namespace {
-fs::path tmpDir() {
-  auto d = fs::temp_directory_path() / ("pbpm_vdb_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d;
-}
+fs::path tmpDir() { return test::scratchDir("pbpm_vdb_"); }
 }  // namespace
 
 TEST(Vdb, Transpose8x8MatchesNaive) {

@@ -8,7 +8,6 @@
 // back exactly), whose precision a restart keeps.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstring>
@@ -19,6 +18,7 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "results_read.h"
+#include "scratch_dir.h"
 #include "solver/io/results_h5.h"
 #include "solver/io/run.h"
 
@@ -71,11 +71,7 @@ checkpoint_every_steps = 700
 )";
 
 fs::path dir() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("pbpm_restart_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
-  }();
+  static const fs::path d = test::scratchDir("pbpm_restart_");
   return d;
 }
 
@@ -145,34 +141,45 @@ void expectSameState(const std::string& fa, const std::string& fb) {
     EXPECT_TRUE(sameBytes(a.history.columns[col], b.history.columns[col])) << a.history.names[col];
 }
 
-TEST(Restart, ContinuedRunIsBitwiseTheUninterruptedOne) {
-  const std::string full = writeScene("full.toml", "");
-  const std::string half = writeScene("half.toml", "[stop]\nmax_steps = 250\n");
-  const RunSummary a = run(full, "a.h5");
-  const RunSummary b = run(half, "b.h5");
-  ASSERT_EQ(a.stopReason, "end_time");
-  ASSERT_EQ(b.stopReason, "max_steps");
-  ASSERT_EQ(b.totalSteps, 250u);
+// The scene run to its end (<p>a.h5), to step 250 (<p>b.h5), and from b's checkpoint to the end
+// (<p>c.h5, in the checkpoint's precision): checks that the scene breaks some bonds and has contact
+// and wall history at the restart point, and that c is a bit for bit, earlier snapshots included.
+struct ContinuedRun {
+  RunSummary a, b, c;
+  Checkpoint mid;
+};
+
+void continuedRun(const std::string& p, const std::string& precision, ContinuedRun& r) {
+  const std::string full = writeScene(p + "full.toml", "");
+  const std::string half = writeScene(p + "half.toml", "[stop]\nmax_steps = 250\n");
+  r.a = run(full, p + "a.h5", "", precision);
+  r.b = run(half, p + "b.h5", "", precision);
+  ASSERT_EQ(r.a.stopReason, "end_time");
+  ASSERT_EQ(r.b.stopReason, "max_steps");
+  ASSERT_EQ(r.b.totalSteps, 250u);
   // The scene must be doing something worth checking: bonds break and contacts act.
-  ASSERT_GT(a.brokenBonds, 0u);
-  ASSERT_LT(a.brokenBonds, a.bonds);
-  const Checkpoint mid = readCheckpoint((dir() / "b.h5").string());
-  std::size_t touching = 0;
-  for (const Vec3d& s : mid.state.contacts.shear) touching += !(s == Vec3d{});
-  std::size_t onWall = 0;
-  for (const Vec3d& s : mid.state.wallShear) onWall += !(s == Vec3d{});
-  std::printf("restart point: step %llu, %zu contacts with tangential history, %zu on the wall, %zu bonds broken\n",
-              static_cast<unsigned long long>(mid.state.step), touching, onWall, mid.log.broken.size());
+  ASSERT_GT(r.a.brokenBonds, 0u);
+  ASSERT_LT(r.a.brokenBonds, r.a.bonds);
+  r.mid = readCheckpoint((dir() / (p + "b.h5")).string());
+  std::size_t touching = 0, onWall = 0;
+  for (const Vec3d& s : r.mid.state.contacts.shear) touching += !(s == Vec3d{});
+  for (const Vec3d& s : r.mid.state.wallShear) onWall += !(s == Vec3d{});
+  std::printf("restart point (%s): step %llu, %zu contacts with tangential history, %zu on the wall, %zu bonds broken\n",
+              r.a.precision.c_str(), static_cast<unsigned long long>(r.mid.state.step), touching, onWall,
+              r.mid.log.broken.size());
   ASSERT_GT(touching, 0u);
   ASSERT_GT(onWall, 0u);
-
-  const RunSummary c = run(full, "c.h5", "b.h5");
-  EXPECT_EQ(c.steps, a.totalSteps - 250);
-  expectSameState("a.h5", "c.h5");
-  // The continued file holds the earlier snapshots too.
-  test::H5File ha((dir() / "a.h5").string()), hc((dir() / "c.h5").string());
+  r.c = run(full, p + "c.h5", p + "b.h5");
+  EXPECT_EQ(r.c.steps, r.a.totalSteps - 250);
+  expectSameState(p + "a.h5", p + "c.h5");
+  test::H5File ha((dir() / (p + "a.h5")).string()), hc((dir() / (p + "c.h5")).string());
   EXPECT_EQ(ha.snapshots(), hc.snapshots());
   EXPECT_EQ(ha.read(ha.lastSnapshot() + "/particles/position"), hc.read(hc.lastSnapshot() + "/particles/position"));
+}
+
+TEST(Restart, ContinuedRunIsBitwiseTheUninterruptedOne) {
+  ContinuedRun r;
+  ASSERT_NO_FATAL_FAILURE(continuedRun("", "", r));
 }
 
 // Every real of a checkpoint is a float widened to double (the state of a float run).
@@ -191,33 +198,16 @@ bool allFloats(const Checkpoint& c) {
 }
 
 TEST(Restart, FloatContinuedRunIsBitwiseTheUninterruptedOne) {
-  const std::string full = writeScene("ffull.toml", "");
-  const std::string half = writeScene("fhalf.toml", "[stop]\nmax_steps = 250\n");
-  const RunSummary a = run(full, "fa.h5", "", "float");
-  const RunSummary b = run(half, "fb.h5", "", "float");
-  ASSERT_EQ(a.precision, "float");
-  ASSERT_EQ(a.stopReason, "end_time");
-  ASSERT_EQ(b.totalSteps, 250u);
-  ASSERT_GT(a.brokenBonds, 0u);
-  ASSERT_LT(a.brokenBonds, a.bonds);
-  const Checkpoint mid = readCheckpoint((dir() / "fb.h5").string());
-  EXPECT_EQ(mid.precision, "float");
-  EXPECT_TRUE(allFloats(mid)) << "the checkpoint of a float run holds values that are not floats";
-  std::size_t touching = 0, onWall = 0;
-  for (const Vec3d& s : mid.state.contacts.shear) touching += !(s == Vec3d{});
-  for (const Vec3d& s : mid.state.wallShear) onWall += !(s == Vec3d{});
-  ASSERT_GT(touching, 0u);
-  ASSERT_GT(onWall, 0u);
-  // Without --precision the restart takes the checkpoint's (float).
-  const RunSummary c = run(full, "fc.h5", "fb.h5");
-  EXPECT_EQ(c.precision, "float");
-  EXPECT_EQ(c.steps, a.totalSteps - 250);
-  expectSameState("fa.h5", "fc.h5");
-  test::H5File ha((dir() / "fa.h5").string()), hc((dir() / "fc.h5").string());
-  EXPECT_EQ(hc.stringAttr("/", "precision"), "float");
-  EXPECT_EQ(ha.snapshots(), hc.snapshots());
-  EXPECT_EQ(ha.read(ha.lastSnapshot() + "/particles/position"), hc.read(hc.lastSnapshot() + "/particles/position"));
+  ContinuedRun r;
+  ASSERT_NO_FATAL_FAILURE(continuedRun("f", "float", r));
+  ASSERT_EQ(r.a.precision, "float");
+  EXPECT_EQ(r.mid.precision, "float");
+  EXPECT_TRUE(allFloats(r.mid)) << "the checkpoint of a float run holds values that are not floats";
+  // Without --precision the restart took the checkpoint's (float).
+  EXPECT_EQ(r.c.precision, "float");
+  EXPECT_EQ(test::H5File((dir() / "fc.h5").string()).stringAttr("/", "precision"), "float");
   // Giving it explicitly is the same run.
+  const std::string full = (dir() / "ffull.toml").string();
   run(full, "fd.h5", "fb.h5", "float");
   expectSameState("fa.h5", "fd.h5");
   // The float run is not the double one (so the checks above compared float runs).

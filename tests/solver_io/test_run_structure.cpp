@@ -3,13 +3,13 @@
 // SHA-256 recorded in the resolved scene and checked on restart.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 
 #include "common/error.h"
 #include "results_read.h"
+#include "scratch_dir.h"
 #include "solver/io/results_h5.h"
 #include "solver/io/run.h"
 #include "structure/structure_io.h"
@@ -20,11 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path dir() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("pbpm_run_structure_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
-  }();
+  static const fs::path d = test::scratchDir("pbpm_run_structure_");
   return d;
 }
 

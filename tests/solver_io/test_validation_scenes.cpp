@@ -17,13 +17,13 @@
 // - Lattice: relative drift of the total energy < 1e-4 (the brief's).
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 
 #include "results_read.h"
+#include "scratch_dir.h"
 #include "solver/io/run.h"
 
 namespace pbpm {
@@ -41,11 +41,7 @@ std::string scene(const std::string& name) {
 }
 
 fs::path outDir() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("pbpm_validation_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
-  }();
+  static const fs::path d = test::scratchDir("pbpm_validation_");
   return d;
 }
 
