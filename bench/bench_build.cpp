@@ -8,6 +8,7 @@
 #include <tbb/global_control.h>
 
 #include <memory>
+#include <utility>
 
 #include "bench/bench_common.h"
 #include "common/cpu_time.h"
@@ -43,8 +44,8 @@ int main(int argc, char** argv) {
     j.str("input", mask);
   } else {
     const PhantomParams pp = sample ? PhantomParams::sample() : PhantomParams{};
-    const Phantom ph = makePhantom(pp);
-    const AnyVolume grey(ph.grey);
+    Phantom ph = makePhantom(pp);
+    const AnyVolume grey(std::move(ph.grey));  // not a second copy of the grey volume
     solid = binarize(grey, otsuThreshold(grey), "phantom");
     j.str("input", sample ? "phantom sample" : "default phantom");
   }
