@@ -187,26 +187,6 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   if (n >= 0xffffffffu || s_.bonds.size() >= 0x7fffffffu) throw std::runtime_error("CUDA backend: too many elements");
   const BondArrays<T>& b = s_.bonds;
 
-  PBPM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
-  PBPM_CUDA_CHECK(cudaHostAlloc(reinterpret_cast<void**>(&hostBlock_), sizeof(cuda::StepBlock), cudaHostAllocMapped));
-  std::memset(hostBlock_, 0, sizeof(cuda::StepBlock));
-  PBPM_CUDA_CHECK(cudaHostGetDevicePointer(reinterpret_cast<void**>(&deviceHostBlock_), hostBlock_, 0));
-  dBondStart_.upload(setup_.bonds.start, stream_);
-  dBondEntry_.upload(setup_.bonds.entry, stream_);
-  {
-    std::vector<std::uint32_t> slot(2 * b.size());  // entry of bond b at i: [2 b], at j: [2 b + 1]
-    for (std::size_t e = 0; e < setup_.bonds.entry.size(); ++e) slot[setup_.bonds.entry[e]] = static_cast<std::uint32_t>(e);
-    dBondSlot_.upload(slot, stream_);
-    PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // `slot` is pageable and goes out of scope
-  }
-  dBond_.upload(tables_.bond, stream_);
-  dParticle_.upload(tables_.particle, stream_);
-  dWall_.upload(tables_.wall, stream_);
-  eForce_.resize(std::max(setup_.bonds.entry.size(), 3 * b.size()));  // entry order: 2 per bond; bond order: 3
-  eTorque_.resize(setup_.bonds.entry.size());
-  events_.resize(b.size());
-  block_.resize(2);
-  block_.zero(stream_);
   if (const char* order = std::getenv("PELLETBPM_CUDA_GATHER_ORDER")) {
     const std::string o = order;
     if (o != "forward" && o != "reverse")
@@ -220,6 +200,29 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
     entryLoads_ = o != "bond";
     stagedLoads_ = o == "staged";
   }
+
+  PBPM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
+  PBPM_CUDA_CHECK(cudaHostAlloc(reinterpret_cast<void**>(&hostBlock_), sizeof(cuda::StepBlock), cudaHostAllocMapped));
+  std::memset(hostBlock_, 0, sizeof(cuda::StepBlock));
+  PBPM_CUDA_CHECK(cudaHostGetDevicePointer(reinterpret_cast<void**>(&deviceHostBlock_), hostBlock_, 0));
+  dBondStart_.upload(setup_.bonds.start, stream_);
+  dBondEntry_.upload(setup_.bonds.entry, stream_);
+  if (entryLoads_) {  // the entry-order layouts: each bond's two entries, and loads per entry
+    std::vector<std::uint32_t> slot(2 * b.size());  // entry of bond b at i: [2 b], at j: [2 b + 1]
+    for (std::size_t e = 0; e < setup_.bonds.entry.size(); ++e) slot[setup_.bonds.entry[e]] = static_cast<std::uint32_t>(e);
+    dBondSlot_.upload(slot, stream_);
+    PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // `slot` is pageable and goes out of scope
+    eForce_.resize(setup_.bonds.entry.size());
+    eTorque_.resize(setup_.bonds.entry.size());
+  } else {
+    eForce_.resize(3 * b.size());  // one record per bond (cuda::bondRecord)
+  }
+  dBond_.upload(tables_.bond, stream_);
+  dParticle_.upload(tables_.particle, stream_);
+  dWall_.upload(tables_.wall, stream_);
+  events_.resize(b.size());
+  block_.resize(2);
+  block_.zero(stream_);
   partial_.resize(std::size_t(cuda::kReduceChunks) * cuda::kSumFields);
   energyOut_.resize(5);
   upload();
