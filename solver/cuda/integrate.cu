@@ -108,8 +108,8 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
     return g;
   }
   Vec3<T> f = zero3<T>(), t = zero3<T>();
-  // The bond kernel left this particle's loads contiguous, in CSR order (LoadView): added in that
-  // order, as the CPU does (staged: already added by stagedBondSums, in the same order).
+  // The bond loads, added in CSR order as the CPU does (cuda::LoadView): staged, already summed by
+  // stagedBondSums; entry order, contiguous per particle; bond order (the default), by record.
   const std::uint32_t eEnd = csr.start[k + 1];
   if (staged) {
     f = fStaged;
