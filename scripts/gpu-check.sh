@@ -105,43 +105,20 @@ else
   status bench-cpu SKIPPED "$(skip cpu && echo 'SKIP=cpu' || echo 'not built')"
 fi
 
-# 5a. bond-kernel occupancy variant (BOND_VARIANT="DOUBLE FLOAT": resident blocks per SM asked of
-# the compiler, see solver/cuda/bonds.cu): a second build of the benchmark only, same block.
-if [ -n "${BOND_VARIANT:-}" ] && [ -x build-gpu/bench/solver/bench_gpu_step ]; then
-  set -- $BOND_VARIANT
-  # shellcheck disable=SC2086
-  if timeout "$(budget 120 120)" cmake -S . -B build-gpu-lb $GEN -DCMAKE_BUILD_TYPE=Release -DPELLETBPM_IMAGING=OFF \
-       -DPELLETBPM_CUDA_BOND_MIN_BLOCKS_DOUBLE="$1" -DPELLETBPM_CUDA_BOND_MIN_BLOCKS_FLOAT="$2" $DEPS_CMAKE_FLAGS \
-       > "$OUT/configure_lb.log" 2>&1 &&
-     timeout "$(budget 150 100)" cmake --build build-gpu-lb -j16 --target bench_gpu_step > "$OUT/build_lb.log" 2>&1 &&
-     timeout "$(budget 90 60)" build-gpu-lb/bench/solver/bench_gpu_step > "$OUT/bench_gpu_lb.json" 2> "$OUT/bench_gpu_lb.err"; then
-    status bench-gpu-lb ok "min blocks double $1, float $2"
-    python3 -c "
-import json,sys; a=json.load(open('$OUT/bench_gpu.json')); b=json.load(open('$OUT/bench_gpu_lb.json'))
-for t in ('double','float'): print(f'  bond kernel min blocks ({sys.argv[1]}): {t} {a[t+\"_ms_per_step\"]:.4f} -> {b[t+\"_ms_per_step\"]:.4f} ms/step')
-" "$1/$2" || true
-  else
-    status bench-gpu-lb FAILED "see build_lb.log / bench_gpu_lb.err"
-  fi
-fi
-
-# 5b. per-kernel profile (PROFILE=1): Nsight Compute on two warm steps of the benchmark block, both
+# 5a. per-kernel profile (PROFILE=1): Nsight Compute on two warm steps of the benchmark block, both
 # precisions, clocks as found; duration and DRAM bytes per kernel.
 if [ "${PROFILE:-0}" = 1 ] && command -v ncu > /dev/null && [ -x build-gpu/bench/solver/bench_gpu_step ]; then
-  # 3 kernels per step (bond loads, gather, final reduction; pair loads when pairs are listed);
-  # float-staged, float-entry: the other bond-load layouts (PELLETBPM_CUDA_BOND_LOADS) for comparison
-  for variant in float double float-staged float-entry; do
-    prec=${variant%%-*}
-    layout=bond; [ "$variant" != "$prec" ] && layout=${variant#*-}
-    PELLETBPM_CUDA_BOND_LOADS=$layout timeout "$(budget 90 20)" ncu --clock-control none --launch-skip 150 --launch-count 8 \
+  # 2 kernels per step (bond loads, gather), 3 with pair loads (when pairs are listed)
+  for prec in float double; do
+    timeout "$(budget 90 20)" ncu --clock-control none --launch-skip 150 --launch-count 8 \
       --metrics gpu__time_duration.sum,dram__bytes_read.sum,dram__bytes_write.sum --csv \
       build-gpu/bench/solver/bench_gpu_step --steps 80 --repeats 1 --precision $prec \
-      > "$OUT/ncu_$variant.csv" 2> "$OUT/ncu_$variant.err" && status "ncu $variant" ok || status "ncu $variant" FAILED "see ncu_$variant.err"
+      > "$OUT/ncu_$prec.csv" 2> "$OUT/ncu_$prec.err" && status "ncu $prec" ok || status "ncu $prec" FAILED "see ncu_$prec.err"
   done
   python3 - "$OUT" << 'PY' || true
 import csv, io, os, sys, collections
 out = sys.argv[1]
-for prec in ("float", "double", "float-staged", "float-entry"):
+for prec in ("float", "double"):
     path = os.path.join(out, f"ncu_{prec}.csv")
     if not os.path.exists(path): continue
     text = open(path).read()

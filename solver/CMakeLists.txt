@@ -34,11 +34,6 @@ if(PELLETBPM_HAVE_CUDA)
     CUDA_STANDARD 17
     CUDA_STANDARD_REQUIRED ON
     POSITION_INDEPENDENT_CODE ON)
-  set(PELLETBPM_CUDA_BOND_MIN_BLOCKS_DOUBLE 1 CACHE STRING "bond kernel: resident blocks per SM asked (double)")
-  set(PELLETBPM_CUDA_BOND_MIN_BLOCKS_FLOAT 1 CACHE STRING "bond kernel: resident blocks per SM asked (float)")
-  target_compile_definitions(pbpm_solver_cuda PRIVATE
-    PBPM_BOND_MIN_BLOCKS_DOUBLE=${PELLETBPM_CUDA_BOND_MIN_BLOCKS_DOUBLE}
-    PBPM_BOND_MIN_BLOCKS_FLOAT=${PELLETBPM_CUDA_BOND_MIN_BLOCKS_FLOAT})
   target_compile_options(pbpm_solver_cuda PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -lineinfo>
     $<$<AND:$<COMPILE_LANGUAGE:CUDA>,$<NOT:$<BOOL:${PELLETBPM_CUDA_FMA}>>>:-fmad=false>)

@@ -4,8 +4,9 @@
 // lower). For each precision: prime, 20 warm-up
 // steps, then `repeats` timings of `steps` steps with cudaEvents (each step ends with the backend's
 // stream synchronised, so the events bracket complete steps); the median is reported. Bandwidth:
-// cudaStepBytes() (the compulsory traffic model of docs/solver-gpu.md) over the time per step,
-// next to a device-to-device cudaMemcpy of 1 GB (counted as read + write) as the ceiling.
+// cudaStepBytes() (traffic_model.h: the compulsory traffic model of docs/solver-gpu.md) over the
+// time per step, next to a device-to-device cudaMemcpy of 1 GB (counted as read + write) as the
+// ceiling.
 //   bench_gpu_step [--side 51] [--steps 200] [--repeats 7] [--no-contacts] [--plates] [--bond-fraction F]
 //                  [--precision both|double|float]
 #include <cuda_runtime.h>
@@ -21,6 +22,7 @@
 
 #include "bench_common.h"
 #include "block_scene.h"
+#include "traffic_model.h"
 #include "solver/cuda/cuda_backend.h"
 #include "solver/simulation.h"
 
@@ -101,8 +103,8 @@ void run(const pbpm::Scene& scene, int steps, int repeats, bool contacts, double
   const pbpm::CudaBackendInfo info = pbpm::cudaBackendInfo(*backend);
   const double ms = median(perStep);
   const std::size_t nb = scene.bonds.size();
-  const double bytes = pbpm::cudaStepBytes(scene.particles.size(), nb, 2 * nb, info.pairs, scene.walls.size(),
-                                           sizeof(T), contacts, contacts);
+  const double bytes = pbpm::bench::cudaStepBytes(scene.particles.size(), nb, 2 * nb, info.pairs, scene.walls.size(),
+                                                  sizeof(T), contacts, contacts);
   const double gbs = bytes / (ms * 1e-3) / 1e9;
   j.num(tag + "_setup_s", setup);
   j.num(tag + "_ms_per_step", ms);

@@ -14,32 +14,18 @@ __device__ inline Vec3<T> zero3() {
   return {T(0), T(0), T(0)};
 }
 
-// Resident blocks of 256 threads per SM asked of the compiler for the bond kernel, per precision
-// (CMake PELLETBPM_CUDA_BOND_MIN_BLOCKS_DOUBLE / _FLOAT; 1 = no register cap). Uncapped it takes
-// 122 registers in double and 72 in float (2 and 3 blocks per SM); bench/NOTES.md has the trade.
-#ifndef PBPM_BOND_MIN_BLOCKS_DOUBLE
-#define PBPM_BOND_MIN_BLOCKS_DOUBLE 1
-#endif
-#ifndef PBPM_BOND_MIN_BLOCKS_FLOAT
-#define PBPM_BOND_MIN_BLOCKS_FLOAT 1
-#endif
-// A bond that does not act this step leaves zero loads (entry order: at both of its entries; bond
-// order: its record).
+// A bond that does not act this step leaves zero loads (its record).
 template <class T>
-__device__ inline void zeroLoads(const LoadView<T>& load, std::uint32_t k, uint2 slot) {
-  if (load.entryOrder) {
-    load.force[slot.x] = load.force[slot.y] = load.torque[slot.x] = load.torque[slot.y] = zero3<T>();
-  } else {
-    Vec3<T>* rec = bondRecord(load, k);
-    rec[0] = rec[1] = rec[2] = zero3<T>();
-  }
+__device__ inline void zeroLoads(const LoadView<T>& load, std::uint32_t k) {
+  Vec3<T>* rec = bondRecord(load, k);
+  rec[0] = rec[1] = rec[2] = zero3<T>();
 }
 
+// Min blocks 1 (no register cap): asking for more resident blocks per SM measured slower in double
+// (spills) and no faster in float (bench/NOTES.md, session 6). Without the 1, ptxas (CUDA 13,
+// sm_90) schedules this kernel differently, so it stays.
 template <class T>
-inline constexpr int kBondMinBlocks = sizeof(T) == 8 ? PBPM_BOND_MIN_BLOCKS_DOUBLE : PBPM_BOND_MIN_BLOCKS_FLOAT;
-
-template <class T>
-__global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(ParticleView<T> p, BondView<T> b, LoadView<T> load, TableView<T> tables, T dt,
+__global__ void __launch_bounds__(kThreads, 1) bondLoadsKernel(ParticleView<T> p, BondView<T> b, LoadView<T> load, TableView<T> tables, T dt,
                                 DeviceBreak* events, StepBlock* block) {
   const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k >= b.n) return;
@@ -50,10 +36,8 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   const std::uint16_t material = b.material[k];
   const T radius = b.radius[k], restLength = b.restLength[k];
   BondHistory<T> h{b.shear[k], b.bending[k], b.torsion[k]};
-  // entry order: this bond's i- and j-entries; bond order: its record (force on j, torques on i, j)
-  const uint2 slot = load.entryOrder ? reinterpret_cast<const uint2*>(load.slot)[k] : uint2{0, 0};
   if (status != kBondIntact) {
-    zeroLoads(load, k, slot);
+    zeroLoads(load, k);
     return;
   }
   const std::uint32_t i = q.i, j = q.j;
@@ -66,22 +50,15 @@ __global__ void __launch_bounds__(kThreads, kBondMinBlocks<T>) bondLoadsKernel(P
   const std::uint8_t mode = bondBreakage(par, bondStress(radius, l.normalForce, h));
   if (mode != kBondIntact) {
     b.status[k] = mode;
-    zeroLoads(load, k, slot);
+    zeroLoads(load, k);
     const unsigned e = atomicAdd(&block->broken, 1u);
     events[e] = {k, mode, vec3Cast<double>(p.x[i] + p.x[j]) * 0.5};
     return;
   }
-  if (load.entryOrder) {
-    load.force[slot.x] = -l.forceJ;
-    load.force[slot.y] = l.forceJ;
-    load.torque[slot.x] = l.torqueI;
-    load.torque[slot.y] = l.torqueJ;
-  } else {
-    Vec3<T>* rec = bondRecord(load, k);
-    rec[0] = l.forceJ;
-    rec[1] = l.torqueI;
-    rec[2] = l.torqueJ;
-  }
+  Vec3<T>* rec = bondRecord(load, k);  // force on j, torques on i and j
+  rec[0] = l.forceJ;
+  rec[1] = l.torqueI;
+  rec[2] = l.torqueJ;
 }
 
 template <class T>

@@ -13,7 +13,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -134,12 +133,6 @@ private:
   bool nextValid_ = false;  // x_/v_/w_[cur_ ^ 1] hold the next drift (false after an upload)
   int cur_ = 0;             // the buffers of the current (full-step) state
   int blk_ = 0;             // this step's StepBlock (block_ has two, alternated)
-  // Gather order (PELLETBPM_CUDA_GATHER_ORDER=forward|reverse, default reverse; bench/NOTES.md).
-  bool reverseGather_ = true;
-  // Bond-load layout (PELLETBPM_CUDA_BOND_LOADS=bond|staged|entry, default bond; cuda::LoadView and
-  // bench/NOTES.md: the entry layout's scattered writes cost more than its contiguous reads save).
-  bool entryLoads_ = false;
-  bool stagedLoads_ = false;  // entry layout read through shared memory (staged) or directly (entry)
 
   DeviceArray<Vec3<T>> x_[2], v_[2], w_[2];
   DeviceArray<Vec3<T>> f_, t_;
@@ -152,8 +145,8 @@ private:
   DeviceArray<std::uint16_t> bMaterial_;
   DeviceArray<Vec3<T>> bShear_, bBending_;
   DeviceArray<std::uint8_t> bStatus_;
-  DeviceArray<Vec3<T>> eForce_, eTorque_;  // bond loads, entry or bond order (cuda::LoadView)
-  DeviceArray<std::uint32_t> dBondStart_, dBondEntry_, dBondSlot_;
+  DeviceArray<Vec3<T>> bLoad_;  // bond loads, one record per bond (cuda::LoadView)
+  DeviceArray<std::uint32_t> dBondStart_, dBondEntry_;
 
   DeviceArray<BondParams<T>> dBond_;
   DeviceArray<ContactParams<T>> dParticle_, dWall_;
@@ -187,36 +180,13 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   if (n >= 0xffffffffu || s_.bonds.size() >= 0x7fffffffu) throw std::runtime_error("CUDA backend: too many elements");
   const BondArrays<T>& b = s_.bonds;
 
-  if (const char* order = std::getenv("PELLETBPM_CUDA_GATHER_ORDER")) {
-    const std::string o = order;
-    if (o != "forward" && o != "reverse")
-      throw std::runtime_error("PELLETBPM_CUDA_GATHER_ORDER: expected forward or reverse, got '" + o + "'");
-    reverseGather_ = o == "reverse";
-  }
-  if (const char* layout = std::getenv("PELLETBPM_CUDA_BOND_LOADS")) {
-    const std::string o = layout;
-    if (o != "staged" && o != "entry" && o != "bond")
-      throw std::runtime_error("PELLETBPM_CUDA_BOND_LOADS: expected staged, entry or bond, got '" + o + "'");
-    entryLoads_ = o != "bond";
-    stagedLoads_ = o == "staged";
-  }
-
   PBPM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream_, cudaStreamNonBlocking));
   PBPM_CUDA_CHECK(cudaHostAlloc(reinterpret_cast<void**>(&hostBlock_), sizeof(cuda::StepBlock), cudaHostAllocMapped));
   std::memset(hostBlock_, 0, sizeof(cuda::StepBlock));
   PBPM_CUDA_CHECK(cudaHostGetDevicePointer(reinterpret_cast<void**>(&deviceHostBlock_), hostBlock_, 0));
   dBondStart_.upload(setup_.bonds.start, stream_);
   dBondEntry_.upload(setup_.bonds.entry, stream_);
-  if (entryLoads_) {  // the entry-order layouts: each bond's two entries, and loads per entry
-    std::vector<std::uint32_t> slot(2 * b.size());  // entry of bond b at i: [2 b], at j: [2 b + 1]
-    for (std::size_t e = 0; e < setup_.bonds.entry.size(); ++e) slot[setup_.bonds.entry[e]] = static_cast<std::uint32_t>(e);
-    dBondSlot_.upload(slot, stream_);
-    PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // `slot` is pageable and goes out of scope
-    eForce_.resize(setup_.bonds.entry.size());
-    eTorque_.resize(setup_.bonds.entry.size());
-  } else {
-    eForce_.resize(3 * b.size());  // one record per bond (cuda::bondRecord)
-  }
+  bLoad_.resize(3 * b.size());  // one record per bond (cuda::bondRecord)
   dBond_.upload(tables_.bond, stream_);
   dParticle_.upload(tables_.particle, stream_);
   dWall_.upload(tables_.wall, stream_);
@@ -399,14 +369,14 @@ template <class T>
 void CudaBackend<T>::forces(T dt, bool kick) {
   const cuda::ParticleView<T> p = particles();
   const cuda::TableView<T> tab = tables();
-  const cuda::LoadView<T> bl{eForce_.data(), eTorque_.data(), dBondSlot_.data(), entryLoads_, stagedLoads_};
+  const cuda::LoadView<T> bl{bLoad_.data()};
   cuda::launchBondLoads<T>(p, bonds(), bl, tab, dt, events_.data(), block(), stream_);
   const cuda::PairView<T> c = pairs();
   if (setup_.contacts) cuda::launchPairLoads<T>(p, c, tab, dt, stream_);
   const cuda::WallSet<T> ws = walls();
   gatherPartial_.resize(std::size_t(cuda::kSumWall + 3 * ws.count) * cuda::gatherBlocks(p.n));
   cuda::launchGather<T>(p, {dBondStart_.data(), dBondEntry_.data()}, bl, c, setup_.contacts, ws, wallShear_.data(),
-                        tab, setup_.gravity, dt, T(0.5 * setup_.dt), kick, reverseGather_, nextDrift(),
+                        tab, setup_.gravity, dt, T(0.5 * setup_.dt), kick, nextDrift(),
                         gatherPartial_.data(), stream_);
   nextValid_ = true;
 }
@@ -482,29 +452,6 @@ template <class T>
 CudaBackendInfo cudaBackendInfo(const Backend<T>& backend) {
   const auto* b = dynamic_cast<const CudaBackend<T>*>(&backend);
   return b ? b->info() : CudaBackendInfo{};
-}
-
-double cudaStepBytes(std::size_t n, std::size_t nb, std::size_t entries, std::size_t np, std::size_t walls,
-                     std::size_t r, bool contacts, bool tracking) {
-  const double N = double(n), B = double(nb), E = double(entries), P = contacts ? double(np) : 0.0, R = double(r);
-  const double v3 = 3 * R;
-  double bytes = 0;
-  // (no drift pass: the gather performs the next step's drift, below)
-  // bonds: status, pair, material, radius, rest length, history (shear, bending, torsion; read +
-  // write), the load record (force on j, torques on i and j; the default bond-order layout); x v w
-  // of the particles once.
-  bytes += B * (1 + 8 + 2 + 2 * R + 2 * (2 * v3 + R) + 3 * v3) + N * 3 * v3;
-  // pairs: pair, shear (read + write), three loads; x v w radius mass inertia material once.
-  if (contacts) bytes += P * (8 + 2 * v3 + 3 * v3) + N * (3 * v3 + 3 * R + 2);
-  // gather: flags, CSR starts and entries, the load records once, pair CSR + loads, particle
-  // data, force/torque/velocity writes, the next drift's x v w, wall history (read + write); the
-  // block partial sums are negligible.
-  bytes += N * (1 + 4) + E * 4 + B * 3 * v3;
-  if (contacts) bytes += N * 8 + P * (4 + 3 * v3);
-  bytes += N * (3 * v3 + 3 * R + 2) + N * (4 * v3 + 3 * v3) + N * double(walls) * 2 * v3;
-  // the next drift's neighbour-list tracking: xBuild, rBuild
-  if (tracking) bytes += N * (v3 + R);
-  return bytes;
 }
 
 template std::unique_ptr<Backend<double>> makeCudaBackend<double>(State<double>&, const Scene&);

@@ -3,7 +3,6 @@
 // It mirrors State<T> on the device (uploaded by the constructor and stateChanged(), downloaded by
 // syncToHost()) and runs the CPU backend's step with the same law functions, the same CSR gathers
 // and the same neighbour-list algorithm; docs/solver-gpu.md describes it.
-#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -32,11 +31,5 @@ struct CudaBackendInfo {
 };
 template <class T>
 CudaBackendInfo cudaBackendInfo(const Backend<T>& backend);
-
-// Compulsory DRAM traffic of one step (bytes): every array a kernel touches counted once per
-// kernel (particle data reused between bonds is assumed to hit L2). The model is in
-// docs/solver-gpu.md; achieved bandwidth = this / time per step.
-double cudaStepBytes(std::size_t particles, std::size_t bonds, std::size_t bondEntries, std::size_t pairs,
-                     std::size_t walls, std::size_t realBytes, bool contacts, bool tracking);
 
 }  // namespace pbpm

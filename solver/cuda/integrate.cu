@@ -98,8 +98,7 @@ template <class T>
 __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const BondCsr& csr, const LoadView<T>& bondLoad,
                                      const PairView<T>& pairs, bool usePairs, const WallSet<T>& walls,
                                      Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt, T half,
-                                     bool kick, const NextDrift<T>& next, double* wallForce, bool staged,
-                                     Vec3<T> fStaged, Vec3<T> tStaged) {
+                                     bool kick, const NextDrift<T>& next, double* wallForce) {
   const int nw = walls.count;
   Gathered g;
   if (!(p.flags[k] & kParticleActive)) {
@@ -108,21 +107,11 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
     return g;
   }
   Vec3<T> f = zero3<T>(), t = zero3<T>();
-  // The bond loads, added in CSR order as the CPU does (cuda::LoadView): staged, already summed by
-  // stagedBondSums; entry order, contiguous per particle; bond order (the default), by record.
-  const std::uint32_t eEnd = csr.start[k + 1];
-  if (staged) {
-    f = fStaged;
-    t = tStaged;
-  } else if (bondLoad.entryOrder) {
-#pragma unroll 4
-    for (std::uint32_t e = csr.start[k]; e < eEnd; ++e) {
-      f += bondLoad.force[e];
-      t += bondLoad.torque[e];
-    }
-  } else {
-    // The records sit at scattered bond indices: issue kBatch of them before the first use
-    // (memory-level parallelism), then add them in CSR order.
+  // The bond loads, added in CSR order as the CPU does (cuda::LoadView). The records sit at
+  // scattered bond indices: issue kBatch of them before the first use (memory-level parallelism),
+  // then add them in CSR order.
+  {
+    const std::uint32_t eEnd = csr.start[k + 1];
     constexpr int kBatch = 4;
     std::uint32_t e = csr.start[k];
     for (; e + kBatch <= eEnd; e += kBatch) {
@@ -229,56 +218,18 @@ __device__ inline void blockField(double v, int field, bool isMax, double (*sh)[
   if ((threadIdx.x & 31u) == 0) sh[field][threadIdx.x >> 5] = v;
 }
 
-// The entry-ordered bond loads of the block's particles (a contiguous range of particles, so a
-// contiguous range of entries) pass through shared memory in chunks read with coalesced loads;
-// each thread then adds its own particle's entries of the chunk in CSR order, so the sums are
-// those of the direct loop bit for bit. Every thread of the block must call it.
-constexpr unsigned kStageChunk = 512;  // entries per chunk: 12 KB (float) / 24 KB (double) of loads
-
-template <class T>
-__device__ inline void stagedBondSums(const BondCsr& csr, const LoadView<T>& load, std::uint32_t n, bool reverse,
-                                      bool inRange, std::uint32_t k, Vec3<T>& f, Vec3<T>& t) {
-  __shared__ T shF[3 * kStageChunk], shT[3 * kStageChunk];
-  const std::uint32_t first = blockIdx.x * blockDim.x, last = min(n, first + blockDim.x);  // idx range
-  const std::uint32_t kLo = reverse ? n - last : first, kHi = reverse ? n - first : last;  // particles
-  const std::uint32_t e0 = csr.start[kLo], e1 = csr.start[kHi];
-  const std::uint32_t mine0 = inRange ? csr.start[k] : 0, mine1 = inRange ? csr.start[k + 1] : 0;
-  f = zero3<T>();
-  t = zero3<T>();
-  for (std::uint32_t c0 = e0; c0 < e1; c0 += kStageChunk) {
-    const std::uint32_t cn = min(kStageChunk, e1 - c0);
-    const T* srcF = reinterpret_cast<const T*>(load.force + c0);
-    const T* srcT = reinterpret_cast<const T*>(load.torque + c0);
-    for (std::uint32_t i = threadIdx.x; i < 3 * cn; i += blockDim.x) {
-      shF[i] = srcF[i];
-      shT[i] = srcT[i];
-    }
-    __syncthreads();
-    const std::uint32_t lo = max(mine0, c0), hi = min(mine1, c0 + cn);
-    for (std::uint32_t e = lo; e < hi; ++e) {
-      const std::uint32_t s = 3 * (e - c0);
-      f += Vec3<T>{shF[s], shF[s + 1], shF[s + 2]};
-      t += Vec3<T>{shT[s], shT[s + 1], shT[s + 2]};
-    }
-    __syncthreads();
-  }
-}
-
 template <class T>
 __global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoad, PairView<T> pairs, bool usePairs,
                              WallSet<T> walls, Vec3<T>* wallShear, TableView<T> tables, Vec3<T> gravity, T dt, T half,
-                             bool kick, bool reverse, NextDrift<T> next, double* partial) {
+                             bool kick, NextDrift<T> next, double* partial) {
   const std::uint32_t idx = blockIdx.x * blockDim.x + threadIdx.x;
   const bool inRange = idx < p.n;
-  const std::uint32_t k = reverse ? p.n - 1 - idx : idx;
-  const bool staged = bondLoad.entryOrder && bondLoad.staged;
-  Vec3<T> fs = zero3<T>(), ts = zero3<T>();
-  if (staged) stagedBondSums(csr, bondLoad, p.n, reverse, inRange, k, fs, ts);
+  const std::uint32_t k = p.n - 1 - idx;  // descending (cuda::launchGather)
   Gathered g;
   double wallForce[3 * kMaxWalls];
   if (inRange)
     g = gatherOne(p, k, csr, bondLoad, pairs, usePairs, walls, wallShear, tables, gravity, dt, half, kick, next,
-                  wallForce, staged, fs, ts);
+                  wallForce);
   // every lane of the block gets here: the block's partial sums, field by field
   __shared__ double sh[kSumFields][kWarps];
   blockField(g.kinetic, kSumKinetic, false, sh);
@@ -409,10 +360,10 @@ void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, DampingParams<T> dam
 template <class T>
 void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, const PairView<T>& pairs, bool usePairs,
                   const WallSet<T>& walls, Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt,
-                  T half, bool kick, bool reverse, const NextDrift<T>& next, double* partial, cudaStream_t s) {
+                  T half, bool kick, const NextDrift<T>& next, double* partial, cudaStream_t s) {
   if (p.n == 0) return;
   gatherKernel<T><<<gatherBlocks(p.n), kThreads, 0, s>>>(p, csr, bondLoad, pairs, usePairs, walls, wallShear, tables,
-                                                         gravity, dt, half, kick, reverse, next, partial);
+                                                         gravity, dt, half, kick, next, partial);
   PBPM_CUDA_LAUNCHED();
 }
 
@@ -448,7 +399,7 @@ void launchReduce(const double* scratch, int fields, std::uint32_t n, int maxFie
   template void launchDrift<T>(const ParticleView<T>&, Vec3<T>, DampingParams<T>, const NextDrift<T>&,               \
                                cudaStream_t);                                                                        \
   template void launchGather<T>(const ParticleView<T>&, BondCsr, LoadView<T>, const PairView<T>&, bool,              \
-                                const WallSet<T>&, Vec3<T>*, const TableView<T>&, Vec3<T>, T, T, bool, bool,         \
+                                const WallSet<T>&, Vec3<T>*, const TableView<T>&, Vec3<T>, T, T, bool,               \
                                 const NextDrift<T>&, double*, cudaStream_t);                                         \
   template void launchClearRemoved<T>(const ParticleView<T>&, const std::uint32_t*, std::uint32_t, cudaStream_t);    \
   template void launchParticleEnergy<T>(const ParticleView<T>&, const WallSet<T>&, const Vec3<T>*,                   \

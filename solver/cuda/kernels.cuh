@@ -40,23 +40,16 @@ struct BondView {
   std::uint32_t n;
 };
 
-// Bond loads of the current step in CSR entry order: the bond kernel writes each bond's load on particle i to its
-// i-entry and on particle j to its j-entry (slot[2 b], slot[2 b + 1]), so the gather reads each
-// particle's loads contiguously. force[e] is the force on the entry's particle (-F_j for the
-// i-end: f + (-F) is bit for bit f - F, the CPU's operation).
-// entryOrder false (PELLETBPM_CUDA_BOND_LOADS=bond, the default): one 3-vector record per bond
-// in bond order, force[3 b] the force on j, force[3 b + 1 + end] the torque on i (end 0) or j
-// (end 1), written coalesced; the gather reads them through the CSR entries (scattered bond
-// indices, but one record: 1-2 sectors per entry instead of 2-3 from separate arrays).
+// Bond loads of the current step: one 3-vector record per bond in bond order, force[3 b] the force
+// on j, force[3 b + 1 + end] the torque on i (end 0) or j (end 1), written coalesced; the gather
+// reads them through the CSR entries (scattered bond indices, but one record: 1-2 sectors per
+// entry instead of 2-3 from separate arrays).
 template <class T>
 struct LoadView {
-  Vec3<T>*force, *torque;
-  const std::uint32_t* slot;
-  bool entryOrder;
-  bool staged;  // entry order: the gather reads them through shared memory (coalesced chunks)
+  Vec3<T>* force;
 };
 
-// Bond order: the record of bond b (force on j, torque on i, torque on j).
+// The record of bond b (force on j, torque on i, torque on j).
 template <class T>
 __device__ inline Vec3<T>* bondRecord(const LoadView<T>& load, std::uint32_t b) {
   return load.force + 3 * std::size_t(b);
@@ -151,8 +144,8 @@ struct DeviceBreak {
 template <class T>
 void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, DampingParams<T> damping, const NextDrift<T>& next,
                  cudaStream_t s);
-// Gather + walls + second half kick + the next step's drift; reverse: particles in descending
-// order (the bond kernel wrote the loads of the last particles last: they are still in L2).
+// Gather + walls + second half kick + the next step's drift; particles in descending order (the
+// bond kernel wrote the loads of the last particles last: they are still in L2).
 // Block b writes its partial sums of the step's fields to partial[field * gatherBlocks(n) + b];
 // the last block to finish reduces them in a fixed order into next.block->sums and publishes the
 // block (NextDrift::publish).
@@ -160,7 +153,7 @@ inline unsigned gatherBlocks(std::uint32_t n) { return static_cast<unsigned>((st
 template <class T>
 void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, const PairView<T>& pairs, bool usePairs,
                   const WallSet<T>& walls, Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt,
-                  T half, bool kick, bool reverse, const NextDrift<T>& next, double* partial, cudaStream_t s);
+                  T half, bool kick, const NextDrift<T>& next, double* partial, cudaStream_t s);
 template <class T>
 void launchClearRemoved(const ParticleView<T>& p, const std::uint32_t* idx, std::uint32_t count, cudaStream_t s);
 template <class T>

@@ -52,7 +52,6 @@ __global__ void boxKernel(ParticleView<T> p, double* partial) {
 }
 
 struct Grid {
-  Vec3d loD;          // unused on the device; kept for symmetry
   std::int64_t dims[3];
   std::uint32_t cells;
 };

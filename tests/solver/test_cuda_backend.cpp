@@ -13,7 +13,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <memory>
 #include <random>
 
@@ -168,35 +167,6 @@ TEST(CudaBackend, TrajectoryMatchesCpuInDoubleWithRebuilds) {
             1e-9 * std::max(1e-30, maxNorm(p.cpuState.bonds.shearForce)));
   const Energies ec = p.cpu->energies(), eg = p.gpu->energies();
   expectNearRel(eg.total(), ec.total(), 1e-9, "total energy");
-}
-
-// The bond-load layouts and gather orders of the backend's knobs (docs/solver-gpu.md) change only
-// where the loads sit and in which order the particles are visited, never a sum's order: each must
-// give the CPU trajectory (the same 1e-9 R bound as above; measured 0).
-TEST(CudaBackend, EveryLoadLayoutAndGatherOrderGivesTheCpuTrajectory) {
-  SKIP_WITHOUT_GPU();
-  const Scene scene = randomScene(10, 10, 10, 13);
-  State<double> cpuState = makeState<double>(scene);
-  CpuBackend<double> cpu(cpuState, makeModelTables<double>(scene), scene);
-  StepStats cs;
-  cpu.prime(cs);
-  for (int s = 0; s < 60; ++s) cpu.step(cs);
-  for (const char* layout : {"staged", "entry", "bond"})
-    for (const char* order : {"reverse", "forward"}) {
-      setenv("PELLETBPM_CUDA_BOND_LOADS", layout, 1);
-      setenv("PELLETBPM_CUDA_GATHER_ORDER", order, 1);
-      State<double> st = makeState<double>(scene);
-      std::unique_ptr<Backend<double>> gpu = makeCudaBackend<double>(st, scene);
-      StepStats gs;
-      gpu->prime(gs);
-      for (int s = 0; s < 60; ++s) gpu->step(gs);
-      gpu->syncToHost();
-      EXPECT_LE(maxDiff(st.particles.position, cpuState.particles.position), 1e-9 * test::kRadius)
-          << layout << " / " << order;
-      expectNearRel(gs.kineticEnergy, cs.kineticEnergy, 1e-10, "kinetic energy");
-    }
-  unsetenv("PELLETBPM_CUDA_BOND_LOADS");
-  unsetenv("PELLETBPM_CUDA_GATHER_ORDER");
 }
 
 // The first step after an upload without prime() runs the drift as its own kernel (the gather has
