@@ -7,6 +7,7 @@ add_library(pbpm_solver STATIC
   state_convert.cpp
   neighbor.cpp
   timestep_estimate.cpp
+  conversion/transport.cpp
   cpu/cpu_backend.cpp
   simulation.cpp)
 target_link_libraries(pbpm_solver PUBLIC pelletbpm_common TBB::tbb)
@@ -26,7 +27,8 @@ if(PELLETBPM_HAVE_CUDA)
     cuda/bonds.cu
     cuda/contacts.cu
     cuda/neighbor.cu
-    cuda/integrate.cu)
+    cuda/integrate.cu
+    cuda/transport.cu)
   target_link_libraries(pbpm_solver_cuda PUBLIC pbpm_solver CUDA::cudart_static)
   # CMake 3.25 (Debian 12) knows no CUDA20 dialect for nvcc; the solver headers need only C++17.
   set_target_properties(pbpm_solver_cuda PROPERTIES
@@ -45,7 +47,7 @@ endif()
 find_package(tomlplusplus CONFIG QUIET)
 if(TARGET pbpm_structure_io AND tomlplusplus_FOUND)
   add_library(pbpm_solver_io STATIC io/scene_toml.cpp io/scene_toml_write.cpp io/results_h5.cpp io/results_sidecars.cpp
-              io/run.cpp)
+              io/run.cpp io/run_thermal.cpp io/coupled.cpp)
   target_link_libraries(pbpm_solver_io PUBLIC pbpm_solver pbpm_structure_io PRIVATE tomlplusplus::tomlplusplus)
 else()
   message(STATUS "PelletBPM: toml++ not found, building without pbpm_solver_io and bpm-run")

@@ -48,6 +48,43 @@ std::string name(const char* prefix, std::size_t index, const char* field) {
 
 }  // namespace
 
+// The conversion settings (Sect. 2.3-2.6); field names as in ThermalSettings.
+static void validateThermal(const Scene& s) {
+  const ThermalSettings& t = s.thermal;
+  if (!t.mechanics && !t.thermal) fail("thermal", "mechanics and thermal both off", "at least one physics module on");
+  if (t.chemistry && !t.thermal) fail("thermal.chemistry", "on with thermal off", "thermal on (the kinetics need T)");
+  if (t.shrinkage && !t.chemistry) fail("thermal.shrinkage", "on with chemistry off", "chemistry on (it follows mass loss)");
+  if (!t.thermal) return;
+  for (std::size_t p = 0; p < s.particles.size(); ++p)
+    if (!(s.particles[p].externalArea < 0)) checkRange(s.particles[p].externalArea, 0, kInf, false, false, "particles", p, "externalArea");
+  checkRange(t.dt, 0, kInf, false, false, "thermal.dt");
+  checkRange(t.dtFractionOfLimit, 0, 1, true, false, "thermal.dtFractionOfLimit");
+  checkRange(t.initialTemperature, 0, kInf, true, false, "thermal.initialTemperature");
+  checkRange(t.moistureFraction, 0, 1, false, true, "thermal.moistureFraction");
+  const ConversionLaws& L = t.laws;
+  checkRange(L.species.constantHeatCapacity, 0, kInf, true, false, "thermal.laws.species.constantHeatCapacity");
+  checkRange(L.species.moistureHeatCapacity, 0, kInf, true, false, "thermal.laws.species.moistureHeatCapacity");
+  checkRange(L.species.biomassConductivity, 0, kInf, false, false, "thermal.laws.species.biomassConductivity");
+  checkRange(L.species.charConductivity, 0, kInf, false, false, "thermal.laws.species.charConductivity");
+  checkRange(L.external.bedTemperature, 0, kInf, true, false, "thermal.laws.external.bedTemperature");
+  checkRange(L.external.convection, 0, kInf, false, false, "thermal.laws.external.convection");
+  checkRange(L.external.emissivityBed, 0, 1, true, false, "thermal.laws.external.emissivityBed");
+  checkRange(L.external.emissivitySurface, 0, 1, true, false, "thermal.laws.external.emissivitySurface");
+  checkRange(L.drying.vaporizationTemperature, 0, kInf, true, false, "thermal.laws.drying.vaporizationTemperature");
+  checkRange(L.drying.heat, 0, kInf, true, false, "thermal.laws.drying.heat");
+  for (const auto& [v, f] : {std::pair{L.pyrolysis.charFrequency, "charFrequency"}, {L.pyrolysis.tarFrequency, "tarFrequency"},
+                             {L.pyrolysis.gasFrequency, "gasFrequency"}, {L.pyrolysis.charActivation, "charActivation"},
+                             {L.pyrolysis.tarActivation, "tarActivation"}, {L.pyrolysis.gasActivation, "gasActivation"}})
+    checkRange(v, 0, kInf, false, false, std::string("thermal.laws.pyrolysis.") + f);
+  checkRange(L.pyrolysis.heat, -kInf, kInf, false, false, "thermal.laws.pyrolysis.heat");
+  checkRange(t.shrink.alpha, 0, 1, false, true, "thermal.shrink.alpha");
+  checkRange(t.surfaceUpdateInterval, 0, kInf, false, false, "thermal.surfaceUpdateInterval");
+  checkRange(t.externalAreaTotal, 0, kInf, false, false, "thermal.externalAreaTotal");
+  checkRange(t.surfaceVoxelSize, 0, kInf, true, false, "thermal.surfaceVoxelSize");
+  checkRange(t.surfaceProbeDiameter, 0, kInf, true, false, "thermal.surfaceProbeDiameter");
+  checkRange(t.shrink.initialPorosity, 0, 1, false, true, "thermal.shrink.initialPorosity");
+}
+
 void validateScene(const Scene& s) {
   if (s.particleMaterials.empty()) fail("particleMaterials", "empty", "at least one material");
   for (std::size_t k = 0; k < s.particleMaterials.size(); ++k) {
@@ -122,6 +159,7 @@ void validateScene(const Scene& s) {
   if (!finite(s.gravity)) fail("gravity", str(s.gravity), "finite");
   checkRange(s.timestep.dt, 0, kInf, true, false, "timestep.dt");
   checkRange(s.timestep.contactOverlapRatio, 0, 1, true, false, "timestep.contactOverlapRatio");
+  checkRange(s.timestep.massScaling, 1, kInf, false, false, "timestep.massScaling");
   checkRange(s.timestep.contactImpactVelocity, 0, kInf, false, false, "timestep.contactImpactVelocity");
   if (s.timestep.contactCoordination < 1)
     fail("timestep.contactCoordination", std::to_string(s.timestep.contactCoordination), ">= 1");
@@ -132,6 +170,7 @@ void validateScene(const Scene& s) {
   checkRange(s.blowup.energyRatio, 1, kInf, true, false, "blowup.energyRatio");
   checkRange(s.blowup.maxStepOverRadius, 0, kInf, true, false, "blowup.maxStepOverRadius");
   if (s.blowup.energyCheckEvery < 1) fail("blowup.energyCheckEvery", std::to_string(s.blowup.energyCheckEvery), ">= 1");
+  validateThermal(s);
 }
 
 }  // namespace pbpm

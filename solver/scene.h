@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "solver/models/integrate.h"
+#include "solver/models/particle_conversion.h"
+#include "solver/models/shrinkage.h"
 #include "solver/vec3.h"
 
 namespace pbpm {
@@ -48,6 +50,9 @@ struct ParticleSpec {
   // Kinematic particle: moves with its given velocity and angular velocity, whatever the forces
   // (grips, fixed supports). Forces on it are still computed and reported.
   bool prescribed = false;
+  // External area A_ext of Eq. 17 (m^2, Sect. 2.5.2); < 0: not given (then ThermalSettings's
+  // areaSource decides).
+  double externalArea = -1.0;
 };
 
 struct BondSpec {
@@ -83,6 +88,11 @@ struct TimestepSettings {
   double contactOverlapRatio = 0.05;
   double contactImpactVelocity = 0.0;
   int contactCoordination = 6;
+  // Mass (density) scaling of the mechanics only: every particle's inertial mass and moment of
+  // inertia times this (>= 1). The transport uses the physical masses whatever it is (never the heat
+  // capacity). For quasi-static loading (shrinkage over seconds, slow stamps): the critical step
+  // grows with its square root; gravity acts on the scaled mass.
+  double massScaling = 1.0;
 };
 
 struct DampingSettings {
@@ -110,6 +120,40 @@ struct BlowupSettings {
   int energyCheckEvery = 10;
 };
 
+// Where the particles' initial external areas come from.
+enum class AreaSource : unsigned char {
+  Given = 0,   // ParticleSpec::externalArea (a structure's /particles/external_area); missing = 0
+  Sphere = 1,  // 4 pi r0^2 for every particle (a free particle: the single-particle validation)
+};
+
+// Heat transfer, drying, pyrolysis and shrinkage (Sect. 2.3-2.6). Each module is a switch: a scene
+// models only what it needs. Defaults are the paper's values (Table 1, Sect. 2.5, 3.1).
+struct ThermalSettings {
+  bool mechanics = true;   // bonds, contacts and walls (the mechanical solver)
+  bool thermal = false;    // conduction (Eq. 18) and external heat (Eq. 17)
+  bool chemistry = false;  // drying and devolatilization (Eqs. 19-23); needs thermal
+  bool shrinkage = false;  // Eqs. 33-37; needs chemistry
+  double dt = 0.0;                    // s, the transport step (0: dtFractionOfLimit decides)
+  double dtFractionOfLimit = 0.5;     // dt = this x the stability limit when dt is 0
+  bool allowAboveLimit = false;       // run a dt above the stability limit (not monotone)
+  double initialTemperature = 300;    // K, every particle
+  double moistureFraction = 0.08;     // wet-basis moisture mass fraction at t = 0, in [0, 1)
+  AreaSource areaSource = AreaSource::Given;
+  // > 0: the initial areas are scaled so that their sum is this (m^2), e.g. a smooth body's
+  // geometric area in place of the detected (rougher) voxel surface of a validation.
+  double externalAreaTotal = 0.0;
+  // In coupled runs (mechanics on): re-detect the external areas (Sect. 2.5.2 on the voxelized
+  // current structure) every this many newly broken bonds and/or this interval of simulated time
+  // (0: off). Needs bpm-run's imaging area provider.
+  std::uint64_t surfaceUpdateBrokenBonds = 0;
+  double surfaceUpdateInterval = 0.0;     // s
+  double surfaceVoxelSize = 12e-6;        // m, of the re-detection (the paper's CT voxel)
+  double surfaceProbeDiameter = 100e-6;   // m (the bed material, Sect. 2.5.2)
+  ConversionLaws laws;                // species, external heat, drying, pyrolysis
+  ShrinkageParams shrink;
+  bool active() const { return thermal; }
+};
+
 struct Scene {
   std::vector<ParticleMaterial> particleMaterials{ParticleMaterial{}};
   std::vector<BondMaterial> bondMaterials{BondMaterial{}};
@@ -125,6 +169,7 @@ struct Scene {
   DampingSettings damping;
   ContactSettings contacts;
   BlowupSettings blowup;
+  ThermalSettings thermal;
 };
 
 // The most walls a scene may have (their forces are reduced in fixed-size arrays).

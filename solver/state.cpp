@@ -22,7 +22,8 @@ State<T> makeState(const Scene& scene) {
   for (std::size_t k = 0; k < n; ++k) {
     const ParticleSpec& q = scene.particles[k];
     const double volume = 4.0 / 3.0 * 3.14159265358979323846 * q.radius * q.radius * q.radius;
-    const double mass = q.mass > 0 ? q.mass : scene.particleMaterials[q.material].density * volume;
+    const double mass =
+        (q.mass > 0 ? q.mass : scene.particleMaterials[q.material].density * volume) * scene.timestep.massScaling;
     p.position[k] = vec3Cast<T>(q.position);
     p.velocity[k] = vec3Cast<T>(q.velocity);
     p.angularVelocity[k] = vec3Cast<T>(q.angularVelocity);

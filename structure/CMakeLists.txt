@@ -5,7 +5,7 @@
 # with -DPELLETBPM_IMAGING=OFF. HDF5's C++ API is linked publicly for the tests and tools that
 # inspect or build structure files with it; the library itself uses the C API.
 find_package(HDF5 REQUIRED COMPONENTS C CXX)
-add_library(pbpm_structure_io STATIC structure_io.cpp xdmf.cpp)
+add_library(pbpm_structure_io STATIC structure_io.cpp xdmf.cpp conductivity.cpp)
 target_link_libraries(pbpm_structure_io PUBLIC pelletbpm_common hdf5::hdf5 hdf5::hdf5_cpp)
 
 # --- pbpm_structure_gen: the structure generator of Sect. 2.2.2 (ct2bpm build) -----------------

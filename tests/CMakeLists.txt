@@ -42,6 +42,7 @@ if(TARGET pbpm_solver)
 endif()
 # Structure file I/O and common utilities (built with or without imaging).
 pbpm_test(test_structure_io structure DEPS pbpm_structure_io)
+pbpm_test(test_conductivity structure DEPS pbpm_structure_io)
 pbpm_test(test_sha256 common DEPS pelletbpm_common)
 # Structure generator (ct2bpm build): one test per step of Sect. 2.2.2, label structure.
 if(TARGET pbpm_structure_gen)
@@ -52,7 +53,7 @@ if(TARGET pbpm_structure_gen)
 endif()
 # bpm-run: scene files, results.h5, restart, validation scenes (label solver_io) and the program.
 if(TARGET pbpm_solver_io)
-  foreach(t test_scene_toml test_restart test_run_structure test_validation_scenes)
+  foreach(t test_scene_toml test_restart test_run_structure test_validation_scenes test_conversion_scenes test_conduction_cylinder test_transport_runs)
     pbpm_test(${t} solver_io DEPS pbpm_solver_io)
   endforeach()
   pbpm_test(test_state_convert solver_io DEPS pbpm_solver)
@@ -65,3 +66,9 @@ if(TARGET bpm-run)
     set_tests_properties(Apps.${t} PROPERTIES LABELS "apps;solver_io" TIMEOUT 120)
   endforeach()
 endif()
+# Independent reference solutions for the validation tests (header-only, no solver code): the
+# finite cylinder with convection and the single-particle ODE, with their own checks.
+add_executable(test_references reference/test_references.cpp)
+target_link_libraries(test_references PRIVATE GTest::gtest_main)
+target_include_directories(test_references PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+gtest_discover_tests(test_references PROPERTIES LABELS reference DISCOVERY_TIMEOUT 60)

@@ -14,6 +14,10 @@
 
 #ifdef PBPM_HAVE_CUDA_BACKEND
 #include "solver/cuda/cuda_backend.h"
+#include "solver/cuda/transport.h"
+#endif
+#ifdef PBPM_HAVE_IMAGING_AREAS
+#include "coupling/imaging_area_provider.h"
 #endif
 
 namespace {
@@ -24,6 +28,11 @@ template <class T>
 std::unique_ptr<pbpm::Backend<T>> cudaFactory(pbpm::State<T>& state, const pbpm::ModelTables<T>&,
                                               const pbpm::Scene& scene) {
   return pbpm::makeCudaBackend<T>(state, scene);
+}
+
+// RunOptions::transport: the CUDA transport pass (scenes with heat transfer / conversion).
+std::unique_ptr<pbpm::TransportStepper> cudaTransportFactory(pbpm::TransportState& state, const pbpm::Scene& scene) {
+  return pbpm::makeCudaTransport(state, scene);
 }
 #endif
 
@@ -51,12 +60,16 @@ int main(int argc, char** argv) {
   if (!app::parseCommandLine(app, argc, argv, rc)) return rc;
   const auto limit = app::limitThreads(threads);
   return app::runProgram("bpm-run", [&] {
+#ifdef PBPM_HAVE_IMAGING_AREAS
+    opt.areaProvider = &makeImagingAreaProvider;
+#endif
     if (backend == "cuda") {
 #ifdef PBPM_HAVE_CUDA_BACKEND
       if (!cudaAvailable())
         throw InputError("--backend cuda: no usable CUDA device on this machine (driver or GPU missing)");
       opt.backend = &cudaFactory<double>;
       opt.backendFloat = &cudaFactory<float>;
+      opt.transport = &cudaTransportFactory;
       opt.backendName = "cuda";
 #else
       throw InputError("--backend cuda: this build has no CUDA backend (nvcc was not found when it was configured); "

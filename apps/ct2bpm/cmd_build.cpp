@@ -32,6 +32,7 @@ bool endsWith(const std::string& s, const std::string& e) {
 std::pair<std::string, std::string> sourceHash(const MaskSource& src, const BitMask& solid) {
   auto maskBits = [&] { return sha256Hex(solid.words.data(), solid.words.size() * sizeof(std::uint64_t)); };
   if (!src.mask.empty()) return {sha256File(src.mask), "file"};
+  if (!src.cylinder.empty()) return {maskBits(), "solid mask bits (synthetic cylinder " + src.cylinder + ")"};
   if (src.ct.empty()) return {maskBits(), "solid mask bits (built-in phantom)"};
   const fs::path p(src.ct);
   std::error_code ec;
@@ -138,6 +139,7 @@ Runner addBuildCommand(CLI::App& app) {
     s.attributes["source_dims"] = std::to_string(r.solid.geom.dims[0]) + " " + std::to_string(r.solid.geom.dims[1]) +
                                   " " + std::to_string(r.solid.geom.dims[2]);
     s.attributes["result.hull"] = rep.hull;
+    s.attributes["result.hull_volume"] = g17(rep.hullVolume);  // m^3: bpm-run's structure.bulk_density needs it
     s.attributes["result.packing_porosity"] = g17(rep.packing.porosity);
     s.attributes["result.packing_mean_overlap_r"] = g17(rep.packing.meanOverlap);
     s.attributes["result.packing_max_overlap_r"] = g17(rep.packing.maxOverlap);

@@ -23,11 +23,13 @@ Runner addPhantomCommand(CLI::App& app);
 Runner addMaskCommand(CLI::App& app);
 Runner addSurfaceCommand(CLI::App& app);
 Runner addBuildCommand(CLI::App& app);
+Runner addConductivityCommand(CLI::App& app);
 
 // Where a solid mask comes from: a CT volume (load + binarize), a .vdb mask, or the built-in
 // phantom when neither is given. Shared by `mask` and `surface`.
 struct MaskSource {
   std::string ct, mask, voxelSize, rawType;
+  std::string cylinder;  // "R,L": a solid cylinder along z instead of a CT (validation scenes)
   std::vector<int> rawDims;
   bool rawBigEndian = false;
   std::size_t rawHeader = 0;

@@ -22,6 +22,9 @@ int main(int argc, char** argv) {
   cmds.emplace_back(sf, app::addSurfaceCommand(*sf));
   auto* bd = app.add_subcommand("build", "bonded-particle structure of Sect. 2.2.2 (structure.h5 + .xdmf)");
   cmds.emplace_back(bd, app::addBuildCommand(*bd));
+  auto* cd = app.add_subcommand("conductivity", "effective conductivity of a structure's bond network per axis "
+                                                "(Laplace solve); --out: conductance-normalized bond radii");
+  cmds.emplace_back(cd, app::addConductivityCommand(*cd));
   int rc = kExitOk;
   if (!app::parseCommandLine(app, argc, argv, rc)) return rc;
   const auto threads = app::limitThreads(app::gGlobal.threads);

@@ -32,12 +32,62 @@ void MaskSource::addOptions(CLI::App& app, bool withMaskFile) {
   app.add_flag("--pore-above", poreAbove, "pores are bright (solid = value <= threshold)");
   app.add_option("--min-speck", minSpeck, "remove solid components smaller than this many voxels");
   app.add_flag("--sample", sample, "with no --ct: use the small phantom sample");
+  app.add_option("--cylinder", cylinder,
+                 "instead of a CT: a solid cylinder along z of radius R and length L, e.g. 3mm,15mm (voxel size "
+                 "--voxel-size, default 12um); for validation structures");
 }
+
+namespace {
+
+// A solid cylinder of radius R and length L along z, centred on the origin, with 6 voxels of empty
+// margin on every side (more than the 4-voxel probe of the surface step needs).
+BitMask cylinderMask(const std::string& spec, const std::string& voxelSize) {
+  const auto comma = spec.find(',');
+  if (comma == std::string::npos)
+    throw InputError("--cylinder '" + spec + "': expected R,L (two lengths, e.g. 3mm,15mm)");
+  const double R = parseLength(spec.substr(0, comma), "--cylinder radius");
+  const double L = parseLength(spec.substr(comma + 1), "--cylinder length");
+  const double h = voxelSize.empty() ? 12e-6 : parseLength(voxelSize, "--voxel-size");
+  if (!(R > 0) || !(L > 0) || !(h > 0) || R / h > 5000 || L / h > 10000)
+    throw InputError("--cylinder '" + spec + "': expected R, L > 0 and at most 5000 / 10000 voxels of " +
+                     std::to_string(h) + " m");
+  const int margin = 6;
+  GridGeometry g;
+  const int nr = static_cast<int>(std::ceil(R / h));
+  const int nl = static_cast<int>(std::ceil(L / (2 * h)));
+  g.dims = {2 * (nr + margin) + 1, 2 * (nr + margin) + 1, 2 * (nl + margin) + 1};
+  g.voxel_size = h;
+  g.origin = {-(nr + margin) * h, -(nr + margin) * h, -(nl + margin) * h};
+  BitMask m(g);
+  for (int z = 0; z < g.dims[2]; ++z) {
+    const double cz = g.origin[2] + z * h;
+    if (std::fabs(cz) > 0.5 * L) continue;
+    for (int y = 0; y < g.dims[1]; ++y) {
+      const double cy = g.origin[1] + y * h;
+      for (int x = 0; x < g.dims[0]; ++x) {
+        const double cx = g.origin[0] + x * h;
+        if (cx * cx + cy * cy <= R * R) m.set(x, y, z);
+      }
+    }
+  }
+  return m;
+}
+
+}  // namespace
 
 MaskSource::Result MaskSource::load() const {
   Result r;
   Progress progress("mask", gGlobal.quiet);
   auto t = std::chrono::steady_clock::now();
+  if (!cylinder.empty()) {
+    if (!ct.empty() || !mask.empty()) throw InputError("--cylinder: give it instead of --ct/--mask, not with them");
+    r.solid = cylinderMask(cylinder, voxelSize);
+    r.source = "cylinder(" + cylinder + ")";
+    r.threshold = std::numeric_limits<double>::quiet_NaN();
+    r.thresholdMethod = "synthetic";
+    r.seconds[0] = since(t);
+    return r;
+  }
   if (!mask.empty()) {
     if (!ct.empty()) throw InputError("--ct and --mask: give one of them, not both");
     r.solid = readMaskVdb(mask, "solid");

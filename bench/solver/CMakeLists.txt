@@ -20,3 +20,12 @@ if(PELLETBPM_HAVE_CUDA)
   target_link_libraries(bench_precision PRIVATE pbpm_solver_cuda)
   target_compile_definitions(bench_precision PRIVATE PBPM_BENCH_CUDA)
 endif()
+
+# Transport pass (thermal only): CPU, and CUDA when it is built.
+add_executable(bench_transport bench_transport.cpp)
+target_link_libraries(bench_transport PRIVATE pbpm_solver CLI11::CLI11)
+target_include_directories(bench_transport PRIVATE ${PROJECT_SOURCE_DIR}/bench)
+if(PELLETBPM_HAVE_CUDA)
+  target_link_libraries(bench_transport PRIVATE pbpm_solver_cuda)
+  target_compile_definitions(bench_transport PRIVATE PBPM_BENCH_CUDA)
+endif()

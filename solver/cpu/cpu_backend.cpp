@@ -3,10 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
-
+#include "solver/cpu/parallel.h"
 #include "solver/models/breakage.h"
 #include "solver/models/integrate.h"
 
@@ -14,19 +11,10 @@ namespace pbpm {
 
 namespace {
 
-using Range = tbb::blocked_range<std::size_t>;
-// Fixed grain: with parallel_deterministic_reduce the split tree (and so the summation order)
-// depends only on the range and the grain, never on the number of threads.
-constexpr std::size_t kGrain = 1024;
+using cpu::deterministicSum;
+using cpu::parallelFor;
 // Transient status bit of a bond that broke in the current step (cleared when it is recorded).
 constexpr std::uint8_t kJustBroke = 0x80;
-
-template <class F>
-void parallelFor(std::size_t n, F&& f) {
-  tbb::parallel_for(Range(0, n, kGrain), [&](const Range& r) {
-    for (std::size_t k = r.begin(); k != r.end(); ++k) f(k);
-  });
-}
 
 template <class T> Vec3<T> zero3() { return {T(0), T(0), T(0)}; }
 
@@ -42,17 +30,6 @@ struct Sums {
     return *this;
   }
 };
-
-template <class Acc, class F>
-Acc deterministicSum(std::size_t n, F&& body) {
-  return tbb::parallel_deterministic_reduce(
-      Range(0, n, kGrain), Acc{},
-      [&](const Range& r, Acc acc) {
-        for (std::size_t k = r.begin(); k != r.end(); ++k) body(k, acc);
-        return acc;
-      },
-      [](Acc a, const Acc& b) { return a += b; });
-}
 
 }  // namespace
 

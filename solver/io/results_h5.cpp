@@ -65,6 +65,35 @@ HistoryTable makeHistoryTable(std::size_t walls) {
   return h;
 }
 
+HistoryTable makeThermalHistoryTable() {
+  HistoryTable h;
+  h.add("time", "s", false);
+  h.add("step", "1", true);
+  addTransportColumns(h);
+  return h;
+}
+
+void addTransportColumns(HistoryTable& h) {
+  h.add("mass_ratio", "1", false);
+  h.add("core_temperature", "K", false);
+  h.add("surface_temperature", "K", false);
+  h.add("mean_temperature", "K", false);
+  h.add("min_temperature", "K", false);
+  h.add("max_temperature", "K", false);
+  h.add("moisture_mass", "kg", false);
+  h.add("biomass_mass", "kg", false);
+  h.add("char_mass", "kg", false);
+  h.add("total_mass", "kg", false);
+  h.add("heat_in", "J", false);
+  h.add("sensible_heat", "J", false);
+  h.add("latent_heat", "J", false);
+  h.add("reaction_heat", "J", false);
+  h.add("energy_residual", "J", false);
+  h.add("external_area", "m^2", false);
+  h.add("particle_volume", "m^3", false);
+  h.add("transport_limit", "s", false);
+}
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -302,7 +331,8 @@ ResultsWriter::~ResultsWriter() {
   if (file_ >= 0) H5Fclose(file_);
 }
 
-void ResultsWriter::snapshot(const State<double>& s) {
+void ResultsWriter::snapshot(const State<double>& s, const std::vector<FieldRef>& particleFields,
+                             const std::vector<FieldRef>& bondFields) {
   const std::size_t index = snapshots_.size();
   Hid g = group(file_, snapshotName(index));
   scalarAttr<double>(g, "time", s.time);
@@ -329,11 +359,22 @@ void ResultsWriter::snapshot(const State<double>& s) {
   for (const auto& w : s.walls.plane) wallPoint.push_back(w.point);
   Hid w = group(g, "walls");
   put(w, "point", wallPoint, "m", false);
-  snapshots_.push_back({index, s.step, s.time});
+  SnapshotInfo info{index, s.step, s.time, {}, {}};
+  for (const FieldRef& f : particleFields) {
+    put(p, f.name, *f.data, f.unit.c_str(), false);
+    info.particleFields.push_back(f.name);
+  }
+  for (const FieldRef& f : bondFields) {
+    put(b, f.name, *f.data, f.unit.c_str(), false);
+    info.bondFields.push_back(f.name);
+  }
+  snapshots_.push_back(info);
 }
 
 void ResultsWriter::copySnapshots(const std::string& from, std::uint64_t maxStep,
-                                  const std::function<bool(std::uint64_t, double)>& keep) {
+                                  const std::function<bool(std::uint64_t, double)>& keep,
+                                  const std::vector<std::string>& particleFields,
+                                  const std::vector<std::string>& bondFields) {
   Hid src(H5Fopen(from.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (src < 0) throw InputError(from + ": cannot be opened as HDF5 to copy its snapshots");
   Reader r(src, from);
@@ -346,13 +387,25 @@ void ResultsWriter::copySnapshots(const std::string& from, std::uint64_t maxStep
     if (!keep(step, time)) continue;
     const std::string to = snapshotName(snapshots_.size());
     wcheck(H5Ocopy(src, name.c_str(), file_, to.c_str(), H5P_DEFAULT, H5P_DEFAULT), "copy " + name + " from " + from);
-    snapshots_.push_back({snapshots_.size(), step, time});
+    snapshots_.push_back({snapshots_.size(), step, time, particleFields, bondFields});
   }
 }
 
-void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const HistoryTable& h) {
+void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const HistoryTable& h,
+                               const TransportState* t) {
   const hid_t f = file_;
   Hid hist = group(f, "history");
+  {
+    std::string names, units, integer;
+    for (std::size_t c = 0; c < h.names.size(); ++c) {
+      names += (c ? "\n" : "") + h.names[c];
+      units += (c ? "\n" : "") + h.units[c];
+      integer += h.integer[c] ? '1' : '0';
+    }
+    stringAttr(hist, "columns", names);
+    stringAttr(hist, "column_units", units);
+    stringAttr(hist, "column_integer", integer);
+  }
   for (std::size_t c = 0; c < h.names.size(); ++c) {
     if (h.integer[c]) {
       std::vector<std::uint64_t> v(h.columns[c].begin(), h.columns[c].end());
@@ -430,6 +483,29 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
   Hid cg = group(c, "contacts");
   put(cg, "pair", s.contacts.pair, true);
   put(cg, "shear", s.contacts.shear, "m", true);
+  if (t) {
+    Hid tg = group(c, "transport");
+    scalarAttr<double>(tg, "time", t->time);
+    scalarAttr<std::uint64_t>(tg, "step", t->step);
+    scalarAttr<double>(tg, "heat_in", t->heatIn);
+    scalarAttr<double>(tg, "sensible", t->sensible);
+    scalarAttr<double>(tg, "latent", t->latent);
+    scalarAttr<double>(tg, "reaction", t->reaction);
+    scalarAttr<double>(tg, "evaporated", t->evaporated);
+    scalarAttr<double>(tg, "volatiles", t->volatiles);
+    scalarAttr<double>(tg, "last_limit", t->lastLimit);
+    put(tg, "temperature", t->temperature, "K", true);
+    put(tg, "moisture_mass", t->moisture, "kg", true);
+    put(tg, "biomass_mass", t->biomass, "kg", true);
+    put(tg, "char_mass", t->charMass, "kg", true);
+    put(tg, "porosity", t->porosity, "1", true);
+    put(tg, "radius", t->radius, "m", true);
+    put(tg, "external_area", t->externalArea, "m^2", true);
+    put(tg, "area0", t->area0, "m^2", true);
+    put(tg, "bond_radius", t->bondRadius, "m", true);
+    put(tg, "bond_length", t->bondLength, "m", true);
+    put(tg, "bond_intact", t->bondIntact, "1", true);
+  }
   wcheck(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush " + path_);
 }
 
@@ -515,6 +591,51 @@ Checkpoint readCheckpoint(const std::string& path) {
 
   const auto rows = r.attr<std::uint64_t>("/checkpoint", "history_rows");
   cp.history = makeHistoryTable(w);
+  // The column list as written (files from before it was stored: the mechanics columns).
+  if (const std::string names = r.stringAttr("/history", "columns"); !names.empty()) {
+    const auto split = [](const std::string& t) {
+      std::vector<std::string> v;
+      std::string cur;
+      for (char ch : t) {
+        if (ch == '\n') v.push_back(cur), cur.clear();
+        else cur += ch;
+      }
+      v.push_back(cur);
+      return v;
+    };
+    const std::vector<std::string> n = split(names), u = split(r.stringAttr("/history", "column_units"));
+    const std::string integer = r.stringAttr("/history", "column_integer");
+    if (u.size() != n.size() || integer.size() != n.size())
+      r.fail("/history", "attributes columns, column_units and column_integer disagree in length");
+    cp.history = HistoryTable{};
+    for (std::size_t c = 0; c < n.size(); ++c) cp.history.add(n[c], u[c], integer[c] == '1');
+  }
+  if (r.exists("/checkpoint/transport")) {
+    const std::string T = "/checkpoint/transport";
+    TransportState t;
+    t.time = r.attr<double>(T, "time");
+    t.step = r.attr<std::uint64_t>(T, "step");
+    t.heatIn = r.attr<double>(T, "heat_in");
+    t.sensible = r.attr<double>(T, "sensible");
+    t.latent = r.attr<double>(T, "latent");
+    t.reaction = r.attr<double>(T, "reaction");
+    t.evaporated = r.attr<double>(T, "evaporated");
+    t.volatiles = r.attr<double>(T, "volatiles");
+    t.lastLimit = r.attr<double>(T, "last_limit");
+    t.temperature = r.read<double>(T + "/temperature", 0, n);
+    t.moisture = r.read<double>(T + "/moisture_mass", 0, n);
+    t.biomass = r.read<double>(T + "/biomass_mass", 0, n);
+    t.charMass = r.read<double>(T + "/char_mass", 0, n);
+    t.porosity = r.read<double>(T + "/porosity", 0, n);
+    t.radius = r.read<double>(T + "/radius", 0, n);
+    t.externalArea = r.read<double>(T + "/external_area", 0, n);
+    t.area0 = r.read<double>(T + "/area0", 0, n);
+    t.bondRadius = r.read<double>(T + "/bond_radius", 0, m);
+    t.bondLength = r.read<double>(T + "/bond_length", 0, m);
+    t.bondIntact = r.read<std::uint8_t>(T + "/bond_intact", 0, m);
+    t.pair = b.pair;  // the transport's bonds are the mechanics' (same order)
+    cp.transport = std::move(t);
+  }
   for (std::size_t c = 0; c < cp.history.names.size(); ++c)
     cp.history.columns[c] = r.read<double>("/history/" + cp.history.names[c], 0, rows);
   return cp;

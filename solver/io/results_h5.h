@@ -21,9 +21,11 @@
 //                     written with it) and precision (the run's, as the root's)
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "solver/conversion/transport.h"
 #include "solver/simulation.h"
 #include "solver/state.h"
 
@@ -51,6 +53,22 @@ struct HistoryTable {
 // wall<i>_force_{x,y,z} per wall.
 HistoryTable makeHistoryTable(std::size_t walls);
 
+// The columns of a run without mechanics (thermal/conversion): time, step, mass_ratio (m/m0, wet
+// initial mass), core_temperature (the particle nearest the initial centroid), surface_temperature
+// (mean over particles with external area), mean/min/max_temperature, moisture_mass, biomass_mass,
+// char_mass, total_mass, heat_in, sensible_heat, latent_heat, reaction_heat (J since t = 0),
+// energy_residual (heat_in - sensible - latent - reaction, J), external_area, particle_volume,
+// transport_limit (the smallest local stability limit of the last step, s).
+HistoryTable makeThermalHistoryTable();
+// The transport columns alone (from mass_ratio on), appended to the mechanics columns in coupled runs.
+void addTransportColumns(HistoryTable& h);
+
+// A per-particle or per-bond field written into snapshots beside the standard ones.
+struct FieldRef {
+  std::string name, unit;
+  const std::vector<double>* data;
+};
+
 struct ResultsInfo {
   std::string scene;          // resolved scene (TOML)
   std::string sceneFile, structureFile, backend, restartedFrom;
@@ -61,6 +79,7 @@ struct SnapshotInfo {
   std::size_t index = 0;
   std::uint64_t step = 0;
   double time = 0;
+  std::vector<std::string> particleFields, bondFields;  // the FieldRef names it holds (for the .xdmf)
 };
 
 class ResultsWriter {
@@ -71,16 +90,21 @@ public:
   ResultsWriter(const ResultsWriter&) = delete;
   ResultsWriter& operator=(const ResultsWriter&) = delete;
 
-  void snapshot(const State<double>& s);
+  void snapshot(const State<double>& s, const std::vector<FieldRef>& particleFields = {},
+                const std::vector<FieldRef>& bondFields = {});
   // Copies the snapshots of another results file (a restart's): those with step <= maxStep for
   // which keep(step, time) is true (a continued run drops the off-schedule one written at the stop).
+  // The copies are listed with the given field names (those of this run's snapshots).
   void copySnapshots(const std::string& from, std::uint64_t maxStep,
-                     const std::function<bool(std::uint64_t, double)>& keep);
+                     const std::function<bool(std::uint64_t, double)>& keep,
+                     const std::vector<std::string>& particleFields = {}, const std::vector<std::string>& bondFields = {});
   const std::vector<SnapshotInfo>& snapshots() const { return snapshots_; }
 
   // (Re)writes /history, /events and /checkpoint, then flushes the file to disk so that it is a
   // valid, restartable file from here on.
-  void checkpoint(const State<double>& s, const RunLog& log, const HistoryTable& history);
+  // A conversion run also saves its transport state (/checkpoint/transport).
+  void checkpoint(const State<double>& s, const RunLog& log, const HistoryTable& history,
+                  const TransportState* transport = nullptr);
   // Final attributes; closes the file (errors surface here, e.g. a full disk).
   void finish(bool complete, const std::string& stopReason);
 
@@ -95,6 +119,7 @@ struct Checkpoint {
   std::string precision;      // "double" or "float": the real type of the run that wrote it
   RunLog log;
   HistoryTable history;       // the rows up to the checkpoint
+  std::optional<TransportState> transport;  // a conversion run's (then `history` has the thermal columns)
   std::string scene;          // the resolved scene it ran
   std::string sceneFile, structureFile;
 };

@@ -55,6 +55,8 @@ std::string resultsXdmf(const std::vector<SnapshotInfo>& snaps, std::size_t n, s
     attribute(o, h5, "angular_velocity", "Vector", "Node", g + "/particles/angular_velocity", N + " 3");
     attribute(o, h5, "force", "Vector", "Node", g + "/particles/force", N + " 3");
     attribute(o, h5, "flags", "Scalar", "Node", g + "/particles/flags", N, "UChar", 1);
+    for (const std::string& f : s.particleFields)
+      attribute(o, h5, xmlEscape(f).c_str(), "Scalar", "Node", g + "/particles/" + xmlEscape(f), N);
     o << "      </Grid>\n";
     if (m > 0) {  // an empty Polyline topology makes readers fail
       o << "      <Grid Name=\"bonds\" GridType=\"Uniform\">\n"
@@ -69,6 +71,8 @@ std::string resultsXdmf(const std::vector<SnapshotInfo>& snaps, std::size_t n, s
       attribute(o, h5, "shear_force", "Vector", "Cell", g + "/bonds/shear_force", M + " 3");
       attribute(o, h5, "bending_moment", "Vector", "Cell", g + "/bonds/bending_moment", M + " 3");
       attribute(o, h5, "torsion_moment", "Scalar", "Cell", g + "/bonds/torsion_moment", M);
+      for (const std::string& f : s.bondFields)
+        attribute(o, h5, xmlEscape(f).c_str(), "Scalar", "Cell", g + "/bonds/" + xmlEscape(f), M);
       o << "      </Grid>\n";
     }
     o << "    </Grid>\n";

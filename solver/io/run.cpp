@@ -15,7 +15,10 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "common/sha256.h"
+#include "solver/io/coupled.h"
 #include "solver/io/results_h5.h"
+#include "solver/io/run_thermal.h"
+#include "solver/io/run_util.h"
 #include "solver/io/scene_toml.h"
 #include "solver/state_convert.h"
 #include "structure/structure_io.h"
@@ -25,25 +28,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void writeText(const fs::path& path, const std::string& text) {
-  AtomicOutput out(path);
-  {
-    std::ofstream f(out.tmp(), std::ios::binary);
-    f << text;
-    f.close();
-    if (!f) throw std::runtime_error(path.string() + ": write failed");
-  }
-  out.commit();
-}
-
-// Interval due: step multiple, or the time crossed a multiple of the interval in the last step.
-bool due(std::uint64_t everySteps, double everyTime, std::uint64_t step, double t, double tPrev) {
-  if (everySteps && step % everySteps == 0) return true;
-  return everyTime > 0 && std::floor(t / everyTime) > std::floor(tPrev / everyTime);
-}
+using runutil::due;
+using runutil::fmt;
+using runutil::writeText;
 
 template <class T>
-std::string stopReason(const RunConfig& c, const Simulation<T>& sim) {
+std::string stopReason(const RunConfig& c, const Simulation<T>& sim, CoupledTransport<T>* coupled) {
   const StopCriteria& s = c.stop;
   const double dt = sim.dt();
   if (s.endTime > 0 && s.endTime - sim.time() <= 1e-9 * dt) return "end_time";
@@ -54,11 +44,14 @@ std::string stopReason(const RunConfig& c, const Simulation<T>& sim) {
     return "broken_bond_fraction";
   if (s.kineticEnergyBelow > 0 && sim.time() >= s.kineticEnergyAfter && sim.lastStep().kineticEnergy < s.kineticEnergyBelow)
     return "kinetic_energy";
+  if (coupled && s.biomassFractionBelow > 0 && sim.stepCount() % coupled->substeps() == 0 &&
+      coupled->conversionDone(s.biomassFractionBelow))
+    return "biomass_fraction_below";
   return "";
 }
 
 template <class T>
-void record(HistoryTable& h, Simulation<T>& sim, bool elastic) {
+void record(HistoryTable& h, Simulation<T>& sim, bool elastic, CoupledTransport<T>* coupled) {
   sim.syncToHost();
   const StepStats& st = sim.lastStep();
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -83,6 +76,7 @@ void record(HistoryTable& h, Simulation<T>& sim, bool elastic) {
                              maxF,
                              maxT};
   for (const Vec3d& f : sim.wallForces()) row.insert(row.end(), {f.x, f.y, f.z});
+  if (coupled) coupled->appendRow(row);
   if (row.size() != h.columns.size()) throw std::logic_error("history row has the wrong number of columns");
   for (std::size_t c = 0; c < row.size(); ++c) h.columns[c].push_back(row[c]);
 }
@@ -113,16 +107,20 @@ const State<double>& inDouble(const State<T>& s, State<double>& buffer) {
   }
 }
 
-std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-
 }  // namespace
 
 std::string RunSummary::summaryText() const {
   std::ostringstream o;
+  if (transport) {
+    o << "bpm-run: stopped (" << stopReason << ") at transport step " << totalSteps << ", t = " << fmt("%.6g", simulatedTime)
+      << " s; " << steps << " steps in this run, dt = " << fmt("%.4g", transportDt) << " s (stability limit "
+      << fmt("%.4g", transportLimit) << " s)\n";
+    o << "  wall time " << fmt("%.3f", wallSeconds) << " s (" << particles << " particles, " << bonds
+      << " bonds; transport only, " << backend << " backend, double precision)\n";
+    o << "  mass ratio m/m0 " << fmt("%.6g", massRatio) << "; energy balance: heat in " << fmt("%.6g", heatIn)
+      << " J, residual (in - sensible - latent - reaction) " << fmt("%.3g", energyResidual) << " of it\n";
+    return o.str();
+  }
   o << "bpm-run: stopped (" << stopReason << ") at step " << totalSteps << ", t = " << fmt("%.6g", simulatedTime)
     << " s; " << steps << " steps in this run, dt = " << fmt("%.4g", dt) << " s (critical estimate "
     << fmt("%.4g", criticalDt) << " s)\n";
@@ -133,6 +131,11 @@ std::string RunSummary::summaryText() const {
   o << "  broken bonds " << brokenBonds << " of " << bonds;
   if (bonds) o << " (" << fmt("%.3g", 100.0 * double(brokenBonds) / double(bonds)) << " %)";
   o << ", removed particles " << removedParticles << "\n";
+  if (transportDt > 0)
+    o << "  transport every " << fmt("%.0f", transportDt / dt) << " steps (dt " << fmt("%.4g", transportDt) << " s, limit "
+      << fmt("%.4g", transportLimit) << " s): mass ratio " << fmt("%.6g", massRatio) << ", energy residual "
+      << fmt("%.3g", energyResidual) << " of the heat in " << fmt("%.6g", heatIn) << " J; " << surfaceUpdates
+      << " surface updates (" << fmt("%.2f", surfaceSeconds) << " s)\n";
   o << "  energy balance: start " << fmt("%.6g", energyStart) << " J, end " << fmt("%.6g", energyEnd)
     << " J, work put in <= " << fmt("%.6g", workBound) << " J; dissipated or released by breakage >= "
     << fmt("%.6g", energyStart + workBound - energyEnd) << " J (relative change of the total "
@@ -159,6 +162,14 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   }
   Simulation<T>& sim = *simHolder;
   HistoryTable history = makeHistoryTable(cfg.scene.walls.size());
+  std::optional<CoupledTransport<T>> coupled;
+  if (cfg.scene.thermal.thermal) {
+    coupled.emplace(cfg, sim, opt, cp ? &*cp : nullptr);
+    addTransportColumns(history);
+  }
+  CoupledTransport<T>* const ct = coupled ? &*coupled : nullptr;
+  const auto fields = [&] { return ct ? ct->snapshotFields() : std::vector<FieldRef>{}; };
+  const auto transportState = [&]() -> const TransportState* { return ct ? ct->state() : nullptr; };
   if (cp) {
     State<T> saved = convertState<T>(cp->state);  // float: exact (it was written from float)
     const State<T>& now = sim.state();
@@ -198,12 +209,13 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
     if (history.rows() > 1 && history.column("step").back() == double(sim.stepCount()) &&
         !scheduled(out.historyEverySteps, out.historyEveryTime, sim.stepCount(), sim.time()))
       history.truncate(history.rows() - 1);
-    writer->copySnapshots(opt.restart, sim.stepCount(), [&](std::uint64_t step, double t) {
-      return scheduled(out.snapshotEverySteps, out.snapshotEveryTime, step, t);
-    });
+    writer->copySnapshots(
+        opt.restart, sim.stepCount(),
+        [&](std::uint64_t step, double t) { return scheduled(out.snapshotEverySteps, out.snapshotEveryTime, step, t); },
+        ct ? TransportSnapshotFields::names() : std::vector<std::string>{});
   } else {
-    record(history, sim, elastic);
-    writer->snapshot(inDouble(sim.state(), buffer));
+    record(history, sim, elastic, ct);
+    writer->snapshot(inDouble(sim.state(), buffer), fields());
   }
 
   RunSummary sum;
@@ -220,18 +232,20 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   auto lastCheckpoint = t0;
-  std::string reason = stopReason(cfg, sim);
+  std::string reason = stopReason(cfg, sim, ct);
   while (reason.empty()) {
     const double tPrev = sim.time();
     sim.step();
+    if (ct) ct->afterStep(sim);
     progress.advance();
-    reason = Progress::cancelled() ? "interrupted" : stopReason(cfg, sim);
+    reason = Progress::cancelled() ? "interrupted" : stopReason(cfg, sim, ct);
     const std::uint64_t step = sim.stepCount();
     const double t = sim.time();
-    if (!reason.empty() || due(out.historyEverySteps, out.historyEveryTime, step, t, tPrev)) record(history, sim, elastic);
+    if (!reason.empty() || due(out.historyEverySteps, out.historyEveryTime, step, t, tPrev))
+      record(history, sim, elastic, ct);
     if (!reason.empty() || due(out.snapshotEverySteps, out.snapshotEveryTime, step, t, tPrev)) {
       sim.syncToHost();
-      writer->snapshot(inDouble(sim.state(), buffer));
+      writer->snapshot(inDouble(sim.state(), buffer), fields());
     }
     const auto now = Clock::now();
     if (reason.empty() &&
@@ -239,14 +253,14 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
          (out.checkpointEveryWallSeconds > 0 &&
           std::chrono::duration<double>(now - lastCheckpoint).count() >= out.checkpointEveryWallSeconds))) {
       sim.syncToHost();
-      writer->checkpoint(inDouble(sim.state(), buffer), sim.runLog(), history);
+      writer->checkpoint(inDouble(sim.state(), buffer), sim.runLog(), history, transportState());
       lastCheckpoint = Clock::now();
     }
   }
   progress.done();
   sum.wallSeconds = std::chrono::duration<double>(Clock::now() - t0).count();
   sim.syncToHost();
-  writer->checkpoint(inDouble(sim.state(), buffer), sim.runLog(), history);
+  writer->checkpoint(inDouble(sim.state(), buffer), sim.runLog(), history, transportState());
   writer->finish(reason != "interrupted", reason);
   const std::vector<SnapshotInfo> snaps = writer->snapshots();
   writer.reset();
@@ -271,6 +285,17 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
     sum.energyStart = total.front();
     sum.energyEnd = total.back();
     sum.workBound = budget.back() - budget.front();
+  }
+  if (ct) {
+    const TransportState& st = *ct->state();
+    const TransportTotals tot = transportTotals(st);
+    sum.transportDt = ct->dt();
+    sum.transportLimit = ct->limit();
+    sum.massRatio = tot.mass0 > 0 ? tot.mass / tot.mass0 : 1.0;
+    sum.heatIn = st.heatIn;
+    sum.energyResidual = st.heatIn != 0 ? (st.heatIn - st.sensible - st.latent - st.reaction) / st.heatIn : 0.0;
+    sum.surfaceUpdates = ct->surfaceUpdates();
+    sum.surfaceSeconds = ct->surfaceSeconds();
   }
   sum.stopReason = reason;
   sum.backend = sim.backendName();
@@ -331,6 +356,7 @@ RunSummary runScene(const RunOptions& opt) {
                          "[stop] and [output]");
     }
   }
+  if (cfg.scene.thermal.thermal && !cfg.scene.thermal.mechanics) return runTransport(opt, cfg, cp);
   const std::string precision = cp ? cp->precision : opt.precision.empty() ? "double" : opt.precision;
   if (precision == "float") return runWith<float>(opt, cfg, cp, precision, opt.backendFloat);
   return runWith<double>(opt, cfg, cp, precision, opt.backend);

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <string>
 
+#include "solver/conversion/transport.h"
+#include "solver/external_area.h"
 #include "solver/simulation.h"
 
 namespace pbpm {
@@ -20,6 +22,8 @@ struct RunOptions {
   std::string precision;
   BackendFactory<double> backend = nullptr;       // for precision double; nullptr: CPU
   BackendFactory<float> backendFloat = nullptr;   // for precision float; nullptr: CPU
+  TransportFactory transport = nullptr;           // scenes with transport; nullptr: CPU
+  AreaProviderFactory areaProvider = nullptr;     // in-run surface detection (coupled runs); nullptr: none
   std::string backendName = "cpu";
   bool quiet = false;
 };
@@ -37,6 +41,12 @@ struct RunSummary {
   std::string stopReason;         // end_time, max_steps, broken_bond_fraction, kinetic_energy, interrupted
   std::string backend;            // "cpu" or "cuda"
   std::string precision;          // "double" or "float"
+  // Runs with transport (thermal/conversion): the transport step and its limit, the final mass
+  // ratio and the energy balance residual (heat in - sensible - latent - reaction) / heat in.
+  bool transport = false;
+  double transportDt = 0, transportLimit = 0, massRatio = 1, heatIn = 0, energyResidual = 0;
+  std::uint64_t surfaceUpdates = 0;  // coupled runs: external-area re-detections and their wall time
+  double surfaceSeconds = 0;
   std::string summaryText() const;
 };
 

@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include <charconv>
+#include <cstdlib>
 #include <cstring>
 #include <cmath>
 #include <filesystem>
@@ -212,28 +213,119 @@ void readContactLaw(Reader& r, ContactLaw& law) {
 }
 
 void readSwitches(Reader& top, RunConfig& c) {
-  if (const toml::table* t = top.table("physics")) {
-    Reader r(*t, "physics", top.where());
-    if (const toml::node* n = r.get("mechanics"); n && !(n->is_boolean() && *n->value<bool>()))
-      r.fail("mechanics", *n, "true (mechanics is the physics this build runs)");
-    for (const char* k : {"thermal", "chemistry", "drying", "shrinkage"})
-      if (const toml::node* n = r.get(k); n && !(n->is_boolean() && !*n->value<bool>()))
-        r.fail(k, *n, "false (not available in this build of bpm-run: only mechanics is)");
+  ThermalSettings& t = c.scene.thermal;
+  if (const toml::table* tab = top.table("physics")) {
+    Reader r(*tab, "physics", top.where());
+    t.mechanics = r.boolean("mechanics", t.mechanics);
+    t.thermal = r.boolean("thermal", t.thermal);
+    t.chemistry = r.boolean("chemistry", t.chemistry);
+    t.laws.drying.enabled = r.boolean("drying", t.laws.drying.enabled);
+    t.shrinkage = r.boolean("shrinkage", t.shrinkage);
+    if (!t.mechanics && !t.thermal) r.failText("mechanics", "mechanics and thermal are both off; expected at least one on");
+    if (t.chemistry && !t.thermal) r.failText("chemistry", "chemistry needs thermal = true (the kinetics follow T)");
+    if (t.shrinkage && !t.chemistry) r.failText("shrinkage", "shrinkage needs chemistry = true (it follows the mass loss)");
     c.scene.contacts.enabled = r.boolean("particle_contacts", c.scene.contacts.enabled);
     c.scene.gravity = r.vec3("gravity", c.scene.gravity);
-    r.finish({"mechanics", "particle_contacts", "gravity", "thermal", "chemistry", "drying", "shrinkage"});
+    r.finish({"mechanics", "thermal", "chemistry", "drying", "shrinkage", "particle_contacts", "gravity"});
   }
+}
+
+// [thermal], [chemistry], [shrinkage] (docs/scene.md "Conversion"): only read when their module is on.
+void readConversion(Reader& top, RunConfig& c) {
+  ThermalSettings& t = c.scene.thermal;
+  ConversionLaws& L = t.laws;
+  const toml::table* th = top.table("thermal");
+  const toml::table* ch = top.table("chemistry");
+  const toml::table* sh = top.table("shrinkage");
+  if (th && !t.thermal) top.failText("thermal", "[thermal] given but physics.thermal is false");
+  if (ch && !t.chemistry) top.failText("chemistry", "[chemistry] given but physics.chemistry is false");
+  if (sh && !t.shrinkage) top.failText("shrinkage", "[shrinkage] given but physics.shrinkage is false");
+  if (!t.thermal) return;
+  if (!th) throw InputError(top.where() + ": [thermal] is missing; physics.thermal = true needs bed_temperature and dt or dt_fraction_of_limit");
+  Reader r(*th, "thermal", top.where());
+  const auto dt = r.optNumber("dt", kPositive);
+  const auto frac = r.optNumber("dt_fraction_of_limit", Range{0, 1, true, false});
+  if (dt && frac) r.failText("dt", "give either dt or dt_fraction_of_limit, not both");
+  t.dt = dt.value_or(0.0);
+  t.dtFractionOfLimit = frac.value_or(t.dtFractionOfLimit);
+  t.allowAboveLimit = r.boolean("allow_above_limit", t.allowAboveLimit);
+  t.initialTemperature = r.number("initial_temperature", t.initialTemperature, kPositive);
+  t.moistureFraction = r.number("moisture_fraction", t.moistureFraction, Range{0, 1, false, true});
+  const auto bed = r.optNumber("bed_temperature", kPositive);
+  if (!bed) r.failText("bed_temperature", "missing; expected the bed temperature T_bed (K)");
+  L.external.bedTemperature = *bed;
+  L.external.convection = r.number("convection", L.external.convection, kNonNegative);
+  L.external.radiation = r.boolean("radiation", L.external.radiation);
+  L.external.emissivitySurface = r.number("surface_emissivity", L.external.emissivitySurface, Range{0, 1, true, false});
+  const double ep = r.number("particle_emissivity", 0.9, Range{0, 1, true, true});
+  const double backScatter = r.number("back_scatter", 0.667, kPositive);
+  if (const toml::node* n = r.get("bed_emissivity")) {
+    if (n->is_string() && *n->value<std::string>() == "eq32") L.external.emissivityBed = bulkEmissivity(ep, backScatter);
+    else L.external.emissivityBed = r.numberOf("bed_emissivity", *n, Range{0, 1, true, false});
+  }
+  if (const toml::node* n = r.get("heat_capacity")) {
+    if (n->is_string() && *n->value<std::string>() == "table1") L.species.heatCapacity = HeatCapacityLaw::Table1;
+    else if (n->is_string()) r.fail("heat_capacity", *n, "'table1' or a constant c in J/(kg K) > 0");
+    else {
+      L.species.heatCapacity = HeatCapacityLaw::Constant;
+      L.species.constantHeatCapacity = r.numberOf("heat_capacity", *n, kPositive);
+    }
+  }
+  L.species.moistureHeatCapacity = r.number("moisture_heat_capacity", L.species.moistureHeatCapacity, kPositive);
+  L.species.biomassConductivity = r.number("biomass_conductivity", L.species.biomassConductivity, kNonNegative);
+  L.species.charConductivity = r.number("char_conductivity", L.species.charConductivity, kNonNegative);
+  const std::string area = r.string("external_area", "structure");
+  if (area == "structure" || area == "given") t.areaSource = AreaSource::Given;
+  else if (area == "sphere") t.areaSource = AreaSource::Sphere;
+  else r.fail("external_area", *r.get("external_area"), "'structure' (the structure's / particles' external_area) or 'sphere' (4 pi r0^2)");
+  t.externalAreaTotal = r.number("external_area_total", 0.0, kNonNegative);
+  t.surfaceUpdateBrokenBonds = r.count("surface_update_broken_bonds", 0, 0);
+  t.surfaceUpdateInterval = r.number("surface_update_interval", 0.0, kNonNegative);
+  t.surfaceVoxelSize = r.number("surface_voxel_size", t.surfaceVoxelSize, kPositive);
+  t.surfaceProbeDiameter = r.number("surface_probe_diameter", t.surfaceProbeDiameter, kPositive);
+  if ((t.surfaceUpdateBrokenBonds || t.surfaceUpdateInterval > 0) && !t.mechanics)
+    r.failText("surface_update_broken_bonds", "surface updates need physics.mechanics = true (without mechanics "
+                                              "nothing breaks and the pellet keeps its shape)");
+  r.finish({"dt", "dt_fraction_of_limit", "allow_above_limit", "initial_temperature", "moisture_fraction",
+            "bed_temperature", "convection", "radiation", "surface_emissivity", "particle_emissivity", "back_scatter",
+            "bed_emissivity", "heat_capacity", "moisture_heat_capacity", "biomass_conductivity", "char_conductivity",
+            "external_area", "external_area_total", "surface_update_broken_bonds", "surface_update_interval", "surface_voxel_size",
+            "surface_probe_diameter"});
+  if (ch) {
+    Reader q(*ch, "chemistry", top.where());
+    L.drying.vaporizationTemperature = q.number("vaporization_temperature", L.drying.vaporizationTemperature, kPositive);
+    L.drying.heat = q.number("drying_heat", L.drying.heat, kPositive);
+    PyrolysisParams& k = L.pyrolysis;
+    k.heat = q.number("devolatilization_heat", k.heat);
+    k.charFrequency = q.number("char_frequency", k.charFrequency, kNonNegative);
+    k.charActivation = q.number("char_activation", k.charActivation, kNonNegative);
+    k.tarFrequency = q.number("tar_frequency", k.tarFrequency, kNonNegative);
+    k.tarActivation = q.number("tar_activation", k.tarActivation, kNonNegative);
+    k.gasFrequency = q.number("gas_frequency", k.gasFrequency, kNonNegative);
+    k.gasActivation = q.number("gas_activation", k.gasActivation, kNonNegative);
+    q.finish({"vaporization_temperature", "drying_heat", "devolatilization_heat", "char_frequency", "char_activation",
+              "tar_frequency", "tar_activation", "gas_frequency", "gas_activation"});
+  }
+  if (sh) {
+    Reader q(*sh, "shrinkage", top.where());
+    t.shrink.alpha = q.number("alpha", t.shrink.alpha, Range{0, 1, false, true});
+    t.shrink.initialPorosity = q.number("initial_porosity", t.shrink.initialPorosity, Range{0, 1, false, true});
+    q.finish({"alpha", "initial_porosity"});
+  }
+  t.shrink.enabled = t.shrinkage;
 }
 
 void readTime(Reader& top, RunConfig& c) {
   const toml::table* t = top.table("time");
-  if (!t) throw InputError(top.where() + ": [time] is missing; expected a table with dt (or dt_fraction_of_critical) and end_time or stop.max_steps");
+  if (!t) throw InputError(top.where() + ": [time] is missing; expected a table with dt (or dt_fraction_of_critical; "
+                           "not for a scene without mechanics) and end_time or stop.max_steps");
   Reader r(*t, "time", top.where());
   TimestepSettings& ts = c.scene.timestep;
   const auto dt = r.optNumber("dt", kPositive);
   c.dtFractionOfCritical = r.optNumber("dt_fraction_of_critical", Range{0, 1, true, false});
   if (dt && c.dtFractionOfCritical) r.failText("dt", "give either dt or dt_fraction_of_critical, not both");
-  if (!dt && !c.dtFractionOfCritical) r.failText("dt", "missing; expected dt (s) or dt_fraction_of_critical");
+  if (!dt && !c.dtFractionOfCritical && c.scene.thermal.mechanics)
+    r.failText("dt", "missing; expected dt (s) or dt_fraction_of_critical");
   if (dt) ts.dt = *dt;
   ts.allowAboveCritical = r.boolean("allow_above_critical", ts.allowAboveCritical);
   c.stop.endTime = r.number("end_time", 0.0, kNonNegative);
@@ -241,8 +333,9 @@ void readTime(Reader& top, RunConfig& c) {
   ts.contactOverlapRatio = r.number("contact_overlap_ratio", ts.contactOverlapRatio, Range{0, 1, true, false});
   ts.contactImpactVelocity = r.number("contact_impact_velocity", ts.contactImpactVelocity, kNonNegative);
   ts.contactCoordination = static_cast<int>(r.count("contact_coordination", ts.contactCoordination, 1));
+  ts.massScaling = r.number("mass_scaling", ts.massScaling, Range{1, kInf, false, false});
   r.finish({"dt", "dt_fraction_of_critical", "allow_above_critical", "end_time", "contact_overlap_ratio",
-            "contact_impact_velocity", "contact_coordination"});
+            "contact_impact_velocity", "contact_coordination", "mass_scaling"});
 }
 
 void readMaterials(Reader& top, RunConfig& c) {
@@ -357,7 +450,8 @@ void readParticles(Reader& top, RunConfig& c) {
     p.material = materialRef(r, "material", s.particleMaterials, "particle_material");
     p.mass = r.number("mass", 0.0, kNonNegative);
     p.prescribed = r.boolean("prescribed", false);
-    r.finish({"position", "radius", "velocity", "angular_velocity", "material", "mass", "prescribed"});
+    p.externalArea = r.number("external_area", -1.0, kNonNegative);
+    r.finish({"position", "radius", "velocity", "angular_velocity", "material", "mass", "prescribed", "external_area"});
     s.particles.push_back(p);
   }
   auto blocks = top.tables("block");
@@ -425,7 +519,8 @@ void readParticles(Reader& top, RunConfig& c) {
     c.structure.sha256 = r.string("sha256", "");
     c.structure.material = materialRef(r, "material", s.particleMaterials, "particle_material");
     c.structure.bondMaterial = materialRef(r, "bond_material", s.bondMaterials, "bond_material");
-    r.finish({"file", "sha256", "material", "bond_material"});
+    c.structure.bulkDensity = r.number("bulk_density", 0.0, kNonNegative);
+    r.finish({"file", "sha256", "material", "bond_material", "bulk_density"});
     if (!s.particles.empty())
       r.failText("file", "a scene takes its particles from [[particle]]/[[block]] or from a structure, not both");
   }
@@ -465,7 +560,11 @@ void readOutput(Reader& top, RunConfig& c) {
     s.brokenBondFraction = r.number("broken_bond_fraction", 0.0, Range{0, 1, false, false});
     s.kineticEnergyBelow = r.number("kinetic_energy_below", 0.0, kNonNegative);
     s.kineticEnergyAfter = r.number("kinetic_energy_after", 0.0, kNonNegative);
-    r.finish({"max_steps", "broken_bond_fraction", "kinetic_energy_below", "kinetic_energy_after"});
+    s.biomassFractionBelow = r.number("biomass_fraction_below", 0.0, Range{0, 1, false, true});
+    if (s.biomassFractionBelow > 0 && !c.scene.thermal.chemistry)
+      r.failText("biomass_fraction_below", "needs physics.chemistry = true");
+    r.finish({"max_steps", "broken_bond_fraction", "kinetic_energy_below", "kinetic_energy_after",
+              "biomass_fraction_below"});
   }
   if (!(c.stop.endTime > 0) && c.stop.maxSteps == 0)
     throw InputError(top.where() + ": the run has no end; expected time.end_time > 0 or stop.max_steps > 0");
@@ -499,10 +598,11 @@ RunConfig parseTable(const toml::table& root, const std::string& where) {
   readContacts(top, c);
   readWalls(top, c);
   readParticles(top, c);
+  readConversion(top, c);
   readOutput(top, c);
   top.finish({"format_version", "title", "physics", "time", "particle_material", "bond_material", "contact",
               "damping", "blowup", "domain", "wall", "particle", "block", "bond", "structure", "initial_velocity",
-              "output", "stop"});
+              "thermal", "chemistry", "shrinkage", "output", "stop"});
   if (!c.structure.used) applyInitialVelocities(c, 0);
   return c;
 }
@@ -544,7 +644,23 @@ void applyStructure(RunConfig& c, const Structure& s, const std::string& sha256)
     p.position = {s.position[3 * k], s.position[3 * k + 1], s.position[3 * k + 2]};
     p.radius = s.radius[k];
     p.material = c.structure.material;
+    if (!s.externalArea.empty()) p.externalArea = s.externalArea[k];
     c.scene.particles.push_back(p);
+  }
+  if (c.structure.bulkDensity > 0) {
+    const auto it = s.attributes.find("result.hull_volume");
+    double hull = 0;
+    if (it != s.attributes.end()) hull = std::strtod(it->second.c_str(), nullptr);
+    if (!(hull > 0) || !std::isfinite(hull))
+      throw InputError(where + " has no attribute result.hull_volume (m^3; written by ct2bpm build since session 8); "
+                       "structure.bulk_density needs it: remove bulk_density or rebuild the structure");
+    double volume = 0;
+    for (double r : s.radius) volume += 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
+    const double rho = c.structure.bulkDensity * hull / volume;
+    for (std::size_t k = first; k < c.scene.particles.size(); ++k) {
+      const double r = c.scene.particles[k].radius;
+      c.scene.particles[k].mass = rho * 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
+    }
   }
   for (std::size_t k = 0; k < s.bondCount(); ++k) {
     BondSpec b;

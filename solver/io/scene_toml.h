@@ -36,6 +36,7 @@ struct StopCriteria {
   double brokenBondFraction = 0;        // stop when broken / total bonds >= this; 0: off
   double kineticEnergyBelow = 0;        // J: stop when the kinetic energy is below this...
   double kineticEnergyAfter = 0;        // s: ...at a time >= this; threshold 0: off
+  double biomassFractionBelow = 0;      // conversion: stop when sum m_B / sum m_B0 < this and no moisture is left; 0: off
 };
 
 // Initial velocities of the particles whose centre is in [lo, hi] (every particle when no box).
@@ -52,6 +53,9 @@ struct StructureSource {
   std::string file;                     // from the scene, or --structure (which wins)
   std::string sha256;                   // when set, the file must have this SHA-256
   std::uint16_t material = 0, bondMaterial = 0;
+  // > 0: each particle's mass = rho_p V_p with rho_p chosen so that the particles' total mass is
+  // this x the structure's hull volume (DESIGN.md: the model's mass equals the pellet's), kg/m^3.
+  double bulkDensity = 0;
 };
 
 struct RunConfig {

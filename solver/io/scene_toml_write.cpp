@@ -52,18 +52,55 @@ std::string resolvedSceneToml(const RunConfig& c) {
   o << "# Resolved scene (bpm-run): every setting with its value, SI units.\nformat_version = " << kSceneFormatVersion
     << "\n";
   if (!c.title.empty()) o << "title = " << quote(c.title) << "\n";
-  o << "\n[physics]\nmechanics = true\nparticle_contacts = " << boolText(s.contacts.enabled)
+  const ThermalSettings& t = s.thermal;
+  o << "\n[physics]\nmechanics = " << boolText(t.mechanics) << "\nthermal = " << boolText(t.thermal)
+    << "\nchemistry = " << boolText(t.chemistry) << "\ndrying = " << boolText(t.laws.drying.enabled)
+    << "\nshrinkage = " << boolText(t.shrinkage) << "\nparticle_contacts = " << boolText(s.contacts.enabled)
     << "\ngravity = " << vec(s.gravity) << "\n";
+  if (t.thermal) {
+    const ConversionLaws& L = t.laws;
+    o << "\n[thermal]\n";
+    if (t.dt > 0) o << "dt = " << num(t.dt) << "\n";
+    else o << "dt_fraction_of_limit = " << num(t.dtFractionOfLimit) << "\n";
+    o << "allow_above_limit = " << boolText(t.allowAboveLimit) << "\ninitial_temperature = " << num(t.initialTemperature)
+      << "\nmoisture_fraction = " << num(t.moistureFraction) << "\nbed_temperature = " << num(L.external.bedTemperature)
+      << "\nconvection = " << num(L.external.convection) << "\nradiation = " << boolText(L.external.radiation)
+      << "\nbed_emissivity = " << num(L.external.emissivityBed)
+      << "\nsurface_emissivity = " << num(L.external.emissivitySurface) << "\nheat_capacity = "
+      << (L.species.heatCapacity == HeatCapacityLaw::Table1 ? std::string("\"table1\"") : num(L.species.constantHeatCapacity))
+      << "\nmoisture_heat_capacity = " << num(L.species.moistureHeatCapacity)
+      << "\nbiomass_conductivity = " << num(L.species.biomassConductivity)
+      << "\nchar_conductivity = " << num(L.species.charConductivity) << "\nexternal_area = "
+      << (t.areaSource == AreaSource::Sphere ? "\"sphere\"" : "\"structure\"")
+      << "\nexternal_area_total = " << num(t.externalAreaTotal)
+      << "\nsurface_update_broken_bonds = " << t.surfaceUpdateBrokenBonds
+      << "\nsurface_update_interval = " << num(t.surfaceUpdateInterval)
+      << "\nsurface_voxel_size = " << num(t.surfaceVoxelSize)
+      << "\nsurface_probe_diameter = " << num(t.surfaceProbeDiameter) << "\n";
+    if (t.chemistry) {
+      const PyrolysisParams& k = L.pyrolysis;
+      o << "\n[chemistry]\nvaporization_temperature = " << num(L.drying.vaporizationTemperature)
+        << "\ndrying_heat = " << num(L.drying.heat) << "\ndevolatilization_heat = " << num(k.heat)
+        << "\nchar_frequency = " << num(k.charFrequency) << "\nchar_activation = " << num(k.charActivation)
+        << "\ntar_frequency = " << num(k.tarFrequency) << "\ntar_activation = " << num(k.tarActivation)
+        << "\ngas_frequency = " << num(k.gasFrequency) << "\ngas_activation = " << num(k.gasActivation) << "\n";
+    }
+    if (t.shrinkage)
+      o << "\n[shrinkage]\nalpha = " << num(t.shrink.alpha) << "\ninitial_porosity = " << num(t.shrink.initialPorosity)
+        << "\n";
+  }
   o << "\n[time]\n";
   if (c.dtFractionOfCritical) o << "dt_fraction_of_critical = " << num(*c.dtFractionOfCritical) << "\n";
-  else o << "dt = " << num(s.timestep.dt) << "\n";
+  else if (t.mechanics) o << "dt = " << num(s.timestep.dt) << "\n";
   o << "allow_above_critical = " << boolText(s.timestep.allowAboveCritical) << "\nend_time = " << num(c.stop.endTime)
     << "\ncontact_overlap_ratio = " << num(s.timestep.contactOverlapRatio)
     << "\ncontact_impact_velocity = " << num(s.timestep.contactImpactVelocity)
-    << "\ncontact_coordination = " << s.timestep.contactCoordination << "\n";
+    << "\ncontact_coordination = " << s.timestep.contactCoordination
+    << "\nmass_scaling = " << num(s.timestep.massScaling) << "\n";
   o << "\n[stop]\nmax_steps = " << c.stop.maxSteps << "\nbroken_bond_fraction = " << num(c.stop.brokenBondFraction)
     << "\nkinetic_energy_below = " << num(c.stop.kineticEnergyBelow)
-    << "\nkinetic_energy_after = " << num(c.stop.kineticEnergyAfter) << "\n";
+    << "\nkinetic_energy_after = " << num(c.stop.kineticEnergyAfter)
+    << "\nbiomass_fraction_below = " << num(c.stop.biomassFractionBelow) << "\n";
   const OutputSettings& out = c.output;
   o << "\n[output]\nhistory_every_steps = " << out.historyEverySteps
     << "\nhistory_every_time = " << num(out.historyEveryTime) << "\nsnapshot_every_steps = " << out.snapshotEverySteps
@@ -93,7 +130,8 @@ std::string resolvedSceneToml(const RunConfig& c) {
       << "\nvelocity = " << vec(w.velocity) << "\nmaterial = " << w.material << "\n";
   if (c.structure.used) {
     o << "\n[structure]\nfile = " << quote(c.structure.file) << "\nsha256 = " << quote(c.structure.sha256)
-      << "\nmaterial = " << c.structure.material << "\nbond_material = " << c.structure.bondMaterial << "\n";
+      << "\nmaterial = " << c.structure.material << "\nbond_material = " << c.structure.bondMaterial
+      << "\nbulk_density = " << num(c.structure.bulkDensity) << "\n";
     for (const InitialVelocity& v : c.initialVelocities) {
       o << "\n[[initial_velocity]]\n";
       if (v.lo) o << "lo = " << vec(*v.lo) << "\nhi = " << vec(*v.hi) << "\n";
@@ -107,6 +145,7 @@ std::string resolvedSceneToml(const RunConfig& c) {
         << "\nmaterial = " << p.material << "\n";
       if (p.mass > 0) o << "mass = " << num(p.mass) << "\n";
       if (p.prescribed) o << "prescribed = true\n";
+      if (!(p.externalArea < 0)) o << "external_area = " << num(p.externalArea) << "\n";
     }
     for (const BondSpec& b : s.bonds)
       o << "\n[[bond]]\nparticles = [" << b.i << ", " << b.j << "]\nradius = " << num(b.radius)

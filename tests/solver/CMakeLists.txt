@@ -40,3 +40,21 @@ if(TARGET pbpm_solver_cuda AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_cuda_back
   add_test(NAME test_cuda_backend COMMAND test_cuda_backend)
   set_tests_properties(test_cuda_backend PROPERTIES LABELS gpu TIMEOUT 300)
 endif()
+
+# One file per group of laws in models/ (label solver).
+foreach(t test_conversion_laws)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/models/${t}.cpp)
+    add_executable(${t} models/${t}.cpp)
+    target_link_libraries(${t} PRIVATE pbpm_solver GTest::gtest_main)
+    gtest_discover_tests(${t} PROPERTIES LABELS solver DISCOVERY_TIMEOUT 60)
+  endif()
+endforeach()
+
+# CPU-vs-GPU comparison of the transport pass (label gpu; skips itself without a device).
+if(TARGET pbpm_solver_cuda AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_cuda_transport.cpp)
+  add_executable(test_cuda_transport test_cuda_transport.cpp)
+  target_link_libraries(test_cuda_transport PRIVATE pbpm_solver_cuda GTest::gtest_main)
+  target_include_directories(test_cuda_transport PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_test(NAME test_cuda_transport COMMAND test_cuda_transport)
+  set_tests_properties(test_cuda_transport PROPERTIES LABELS gpu TIMEOUT 300)
+endif()

@@ -1,0 +1,123 @@
+#pragma once
+// The transport state and pass of a conversion run (Sect. 2.3-2.6): per-particle temperature and
+// species masses, the reference values shrinkage needs, and one explicit transport step
+//   bond pass:     G_b = k_mean A_b / L_b (Eq. 18) of every intact bond,
+//   particle pass: Q_int = sum_b G_b (T_other - T), then conversionStep() (Eqs. 17, 19-23, 30),
+//                  then shrinkage (Eqs. 33-35) and the bond factors of Eqs. 36-37,
+// in the same order on every backend (the particle -> bond incidence of backend_setup.h), with
+// deterministic sums (results do not depend on the number of threads). All fields are double
+// whatever the mechanics' real type: a transport step is cheap next to a mechanical one, and the
+// energy balance is checked to 1e-3.
+//
+//   TransportState st = makeTransportState(scene);   // from the scene's particles and bonds
+//   TransportPass pass(st, scene);                    // CPU (TBB)
+//   pass.step(dt);                                    // one transport step
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "solver/backend_setup.h"
+#include "solver/scene.h"
+
+namespace pbpm {
+
+struct TransportState {
+  // particles
+  std::vector<double> temperature;                  // K
+  std::vector<double> moisture, biomass, charMass;  // kg
+  std::vector<double> porosity;                     // phi of Eq. 33
+  std::vector<double> radius;                       // m, current (Eq. 35)
+  std::vector<double> externalArea;                 // m^2, current (A_ext of Eq. 17)
+  std::vector<double> mass0, moisture0, biomass0;   // kg at t = 0 (Eq. 33's basis)
+  std::vector<double> radius0, area0;               // m, m^2 at t = 0 (or at the last area update)
+  std::vector<Vec3d> position;                      // m: centres (updated by the mechanics when it runs)
+  // bonds
+  std::vector<ParticlePair> pair;
+  std::vector<double> bondRadius0, bondLength0;     // m at t = 0
+  std::vector<double> bondRadius, bondLength;       // m, current: Eqs. 36-37 (= the mechanics' R_b, l_b)
+  std::vector<std::uint8_t> bondIntact;             // 1: conducts (broken bonds carry no heat)
+  // balances since t = 0, J (sensible + latent + reaction = heat in, to rounding)
+  double heatIn = 0, sensible = 0, latent = 0, reaction = 0;
+  double evaporated = 0, volatiles = 0;             // kg released since t = 0
+  double time = 0;                                  // s
+  std::uint64_t step = 0;
+  double lastLimit = 0;                             // s: the local stability limit of the last step
+  std::size_t size() const { return temperature.size(); }
+  std::size_t bonds() const { return pair.size(); }
+};
+
+// The state at t = 0: T0, wet masses from the material density (moisture fraction of the wet mass),
+// areas from the scene (ThermalSettings::areaSource), bond lengths = centre distances.
+TransportState makeTransportState(const Scene& scene);
+
+// Totals over the pellet (deterministic order).
+struct TransportTotals {
+  double mass = 0, mass0 = 0, moisture = 0, biomass = 0, charMass = 0, biomass0 = 0;  // kg
+  double externalArea = 0;       // m^2
+  double meanTemperature = 0;    // K, mass-weighted... plain mean over particles
+  double minTemperature = 0, maxTemperature = 0;
+  double surfaceTemperature = 0; // K, mean over particles with external area (DESIGN.md contract)
+  double volume = 0;             // m^3, sum of the particles' volumes 4/3 pi r^3
+};
+TransportTotals transportTotals(const TransportState& s);
+
+// The particle nearest the centroid of the initial centres (core temperature of the contract).
+std::size_t coreParticle(const TransportState& s);
+
+struct TransportLimit {
+  double dt = 1e300;           // s: the largest stable, monotone step (smallest over particles)
+  std::int64_t particle = -1;  // the particle that sets it
+  std::string describe() const;
+};
+// The limit now, and for chemistry scenes also at full conversion (every particle at the char
+// yield of the bed temperature, shrunk by Eqs. 33-37, char conductivity): the smaller one.
+TransportLimit transportLimit(const TransportState& s, const Scene& scene);
+
+// A transport backend: owns its working arrays (and device mirrors), advances a TransportState.
+// The CPU one (below) works on the host state directly; the CUDA one (solver/cuda/transport.h)
+// keeps the fields on the device and gives the CPU's per-particle results bit for bit.
+class TransportStepper {
+public:
+  virtual ~TransportStepper() = default;
+  virtual const char* name() const = 0;
+  // One step of length dt (bond pass, particle pass, shrinkage when on). Returns the smallest
+  // local stability limit C / (sum G + A h) seen in the step (s), so that a driver can stop a run
+  // whose areas or masses moved the limit below dt.
+  virtual double step(double dt) = 0;
+  // Make the host TransportState current (a no-op on the CPU).
+  virtual void syncToHost() = 0;
+  // The host changed the state (areas after a surface update, bondIntact after breakage, masses
+  // on restart): upload what changed before the next step (a no-op on the CPU).
+  virtual void stateChanged() = 0;
+};
+
+class TransportPass final : public TransportStepper {
+public:
+  TransportPass(TransportState& state, const Scene& scene);
+  const char* name() const override { return "cpu"; }
+  double step(double dt) override;
+  void syncToHost() override {}
+  void stateChanged() override {}
+  // Shrinkage: radii (Eqs. 33-35) and bond factors (Eqs. 36-37) from the current masses; external
+  // areas scale with (r/r0)^2 until the next surface update. Called by step() when shrinkage is on.
+  void shrink();
+
+private:
+  TransportState& s_;
+  ConversionLaws laws_;
+  ShrinkageParams shrink_;
+  bool chemistry_, shrinkage_, mechanics_;
+  BondIncidence inc_;
+  std::vector<double> conductance_, nextT_;
+};
+
+// Makes a transport backend; the CUDA build passes a factory that calls makeCudaTransport, so the
+// solver core never links CUDA.
+using TransportFactory = std::unique_ptr<TransportStepper> (*)(TransportState& state, const Scene& scene);
+std::unique_ptr<TransportStepper> makeCpuTransport(TransportState& state, const Scene& scene);
+
+// The laws a transport pass uses, resolved from the scene (chemistry/drying switches applied).
+ConversionLaws transportLaws(const Scene& scene);
+
+}  // namespace pbpm

@@ -1,0 +1,130 @@
+#include "solver/io/coupled.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "common/error.h"
+
+namespace pbpm {
+
+template <class T>
+CoupledTransport<T>::CoupledTransport(const RunConfig& cfg, Simulation<T>& sim, const RunOptions& opt,
+                                      const Checkpoint* cp)
+    : scene_(sim.scene()), st_(makeTransportState(sim.scene())) {
+  const ThermalSettings& t = scene_.thermal;
+  limit_ = transportLimit(st_, scene_);
+  const double wanted = transportTimestep(cfg, limit_);
+  // The transport step is a whole number of mechanical steps, at most the wanted one.
+  substeps_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::floor(wanted / sim.dt() * (1 + 1e-12))));
+  dt_ = double(substeps_) * sim.dt();
+  // l_b0 of Eq. 36 as makeState computes it (the scene's rest length, or the centre distance in T).
+  restLength0_.resize(scene_.bonds.size());
+  for (std::size_t k = 0; k < scene_.bonds.size(); ++k) {
+    const BondSpec& q = scene_.bonds[k];
+    const T length = norm(vec3Cast<T>(scene_.particles[q.j].position) - vec3Cast<T>(scene_.particles[q.i].position));
+    restLength0_[k] = double(q.restLength > 0 ? T(q.restLength) : length);
+  }
+  if (t.surfaceUpdateBrokenBonds || t.surfaceUpdateInterval > 0) {
+    if (!opt.areaProvider)
+      throw InputError(cfg.sceneFile + ": thermal.surface_update_* needs the imaging surface detection, which this "
+                       "build of bpm-run lacks (built without imaging); expected both 0");
+    areas_ = opt.areaProvider(t.surfaceVoxelSize, t.surfaceProbeDiameter);
+  }
+  if (cp) {
+    if (!cp->transport)
+      throw InputError("--restart '" + opt.restart + "': its checkpoint has no transport state (a run without thermal)");
+    restoreTransport(st_, *cp->transport, "--restart '" + opt.restart + "'");
+  }
+  core_ = coreParticle(st_);
+  pass_ = (opt.transport ? opt.transport : &makeCpuTransport)(st_, scene_);
+  if (!cp) st_.lastLimit = limit_.dt;
+  brokenAtSurface_ = sim.breakEvents().size();
+  timeAtSurface_ = st_.time;
+}
+
+template <class T>
+void CoupledTransport<T>::afterStep(Simulation<T>& sim) {
+  if (sim.stepCount() % substeps_ != 0) return;
+  sim.syncToHost();
+  const State<T>& m = sim.state();
+  for (std::size_t k = 0; k < st_.size(); ++k) st_.position[k] = vec3Cast<double>(m.particles.position[k]);
+  for (std::size_t b = 0; b < st_.bonds(); ++b) st_.bondIntact[b] = m.bonds.status[b] == kBondIntact;
+  pass_->stateChanged();
+  const double lastLimit = st_.lastLimit = pass_->step(dt_);
+  if (lastLimit < dt_ * (1 - 1e-12) && !scene_.thermal.allowAboveLimit) {
+    std::ostringstream o;
+    o.precision(4);
+    o << "transport step " << st_.step << " (t = " << st_.time << " s): dt = " << dt_
+      << " s is above the local stability limit " << lastLimit << " s; rerun with a smaller thermal.dt";
+    throw SimulationError(o.str());
+  }
+  if (scene_.thermal.shrinkage) shrinkMechanics(sim);
+  const ThermalSettings& t = scene_.thermal;
+  if (areas_ && ((t.surfaceUpdateBrokenBonds && sim.breakEvents().size() - brokenAtSurface_ >= t.surfaceUpdateBrokenBonds) ||
+                 (t.surfaceUpdateInterval > 0 && st_.time - timeAtSurface_ >= t.surfaceUpdateInterval * (1 - 1e-12))))
+    updateSurface(sim);
+}
+
+template <class T>
+void CoupledTransport<T>::shrinkMechanics(Simulation<T>& sim) {
+  pass_->syncToHost();
+  State<T>& m = sim.state();
+  for (std::size_t k = 0; k < st_.size(); ++k) m.particles.radius[k] = T(st_.radius[k]);
+  for (std::size_t b = 0; b < st_.bonds(); ++b) {
+    const double s = st_.bondLength[b] / st_.bondLength0[b];  // Eq. 36's factor (bondLength = length0 x s)
+    m.bonds.radius[b] = T(st_.bondRadius[b]);
+    m.bonds.restLength[b] = T(restLength0_[b] * s);
+  }
+  // Inertial masses stay as they are (the mechanics is quasi-static; docs/conversion.md).
+  sim.stateChanged();
+}
+
+template <class T>
+void CoupledTransport<T>::updateSurface(Simulation<T>& sim) {
+  const auto t0 = std::chrono::steady_clock::now();
+  pass_->syncToHost();
+  AreaQuery q{&st_.position, &st_.radius, &st_.pair, &st_.bondRadius, &st_.bondIntact};
+  const std::vector<double> a = areas_->areas(q);
+  for (std::size_t k = 0; k < st_.size(); ++k) {
+    st_.externalArea[k] = a[k];
+    // Shrinkage scales areas by (r/r0)^2 from here on: re-base so that it continues from a.
+    const double f = st_.radius0[k] / st_.radius[k];
+    st_.area0[k] = a[k] * f * f;
+  }
+  pass_->stateChanged();
+  brokenAtSurface_ = sim.breakEvents().size();
+  timeAtSurface_ = st_.time;
+  ++surfaceUpdates_;
+  surfaceSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+template <class T>
+void CoupledTransport<T>::appendRow(std::vector<double>& row) {
+  pass_->syncToHost();
+  appendTransportRow(row, st_, transportTotals(st_), core_, st_.lastLimit);
+}
+
+template <class T>
+std::vector<FieldRef> CoupledTransport<T>::snapshotFields() {
+  pass_->syncToHost();
+  return fields_.particle(st_);
+}
+
+template <class T>
+const TransportState* CoupledTransport<T>::state() {
+  pass_->syncToHost();
+  return &st_;
+}
+
+template <class T>
+bool CoupledTransport<T>::conversionDone(double fraction) {
+  pass_->syncToHost();
+  const TransportTotals t = transportTotals(st_);
+  return t.moisture <= 0 && t.biomass < fraction * t.biomass0;
+}
+
+template class CoupledTransport<double>;
+template class CoupledTransport<float>;
+
+}  // namespace pbpm

@@ -1,0 +1,147 @@
+// Runs with transport through bpm-run's entry point: a transport-only bonded block (thermal,
+// drying, pyrolysis, shrinkage of radii/bonds/areas) and the coupled run (mechanics + transport +
+// shrinkage, multi-rate, mass-scaled mechanics), each checked for mass and energy closure, the
+// physics it must show, and a --restart that continues bit for bit on the CPU.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "results_read.h"
+#include "scratch_dir.h"
+#include "solver/io/results_h5.h"
+#include "solver/io/run.h"
+
+namespace pbpm {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A 6 x 6 x 6 bonded block of 130 um particles in a 1173 K bed, every particle exposed (area 4 pi
+// r0^2: uniform heating, the block shrinks as one), 8 wt% moisture.
+const char* kBlock = R"(
+format_version = 1
+[physics]
+thermal = true
+chemistry = true
+shrinkage = true
+particle_contacts = true
+[[particle_material]]
+name = "wood"
+[[block]]
+size = [6, 6, 6]
+radius = 130e-6
+spacing = 262e-6
+bond_radius = 60e-6
+bond_reach = 1.5
+jitter = 0.0
+seed = 7
+[thermal]
+dt_fraction_of_limit = 0.5
+bed_temperature = 1173.0
+external_area = "sphere"
+[output]
+history_every_time = 0.01
+checkpoint_every_wall_seconds = 0.0
+)";
+
+fs::path dir() {
+  static const fs::path d = test::scratchDir("pbpm_transport_");
+  return d;
+}
+
+RunSummary run(const std::string& text, const std::string& name, const std::string& restart = "") {
+  const fs::path scene = dir() / (name + ".toml");
+  std::ofstream(scene) << text;
+  RunOptions o;
+  o.scene = scene.string();
+  o.out = (dir() / (name + ".h5")).string();
+  o.restart = restart.empty() ? "" : (dir() / (restart + ".h5")).string();
+  o.quiet = true;
+  return runScene(o);
+}
+
+template <class V>
+bool sameBytes(const std::vector<V>& a, const std::vector<V>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(V)) == 0);
+}
+
+void expectSameTransport(const std::string& a, const std::string& b) {
+  const Checkpoint x = readCheckpoint((dir() / (a + ".h5")).string()), y = readCheckpoint((dir() / (b + ".h5")).string());
+  ASSERT_TRUE(x.transport && y.transport);
+  const TransportState &s = *x.transport, &t = *y.transport;
+  EXPECT_EQ(s.step, t.step);
+  EXPECT_EQ(s.time, t.time);
+  EXPECT_TRUE(sameBytes(s.temperature, t.temperature));
+  EXPECT_TRUE(sameBytes(s.moisture, t.moisture));
+  EXPECT_TRUE(sameBytes(s.biomass, t.biomass));
+  EXPECT_TRUE(sameBytes(s.charMass, t.charMass));
+  EXPECT_TRUE(sameBytes(s.radius, t.radius));
+  EXPECT_TRUE(sameBytes(s.bondRadius, t.bondRadius));
+  EXPECT_TRUE(sameBytes(s.bondIntact, t.bondIntact));
+  EXPECT_EQ(s.heatIn, t.heatIn);
+  EXPECT_TRUE(sameBytes(x.state.particles.position, y.state.particles.position));
+  EXPECT_TRUE(sameBytes(x.state.particles.velocity, y.state.particles.velocity));
+  EXPECT_TRUE(sameBytes(x.state.bonds.shearForce, y.state.bonds.shearForce));
+  ASSERT_EQ(x.history.names, y.history.names);
+  ASSERT_EQ(x.history.rows(), y.history.rows());
+  for (std::size_t c = 0; c < x.history.columns.size(); ++c)
+    EXPECT_TRUE(sameBytes(x.history.columns[c], y.history.columns[c])) << x.history.names[c];
+}
+
+TEST(TransportRun, TransportOnlyBlockConvertsShrinksAndRestartsBitwise) {
+  std::string text = kBlock;
+  text.replace(text.find("[physics]\n"), 10, "[physics]\nmechanics = false\n");
+  const RunSummary a = run(text + "[time]\nend_time = 2.0\n", "only-a");
+  EXPECT_EQ(a.stopReason, "end_time");
+  EXPECT_LT(std::fabs(a.energyResidual), 1e-10);
+  // Full conversion at 1173 K: char yield ~0.12-0.15 of the wet mass (single-particle reference 0.1469).
+  EXPECT_GT(a.massRatio, 0.10);
+  EXPECT_LT(a.massRatio, 0.17);
+  test::H5File h((dir() / "only-a.h5").string());
+  const std::vector<double> vol = h.read("/history/particle_volume"), area = h.read("/history/external_area");
+  // Eqs. 33-35: r/r0 = (Y / (1 - alpha))^{1/3}: the volume ratio is Y / 0.625.
+  EXPECT_NEAR(vol.back() / vol.front(), a.massRatio / 0.625, 1e-3 * a.massRatio);
+  EXPECT_NEAR(area.back() / area.front(), std::pow(a.massRatio / 0.625, 2.0 / 3.0), 1e-3);
+  // Interrupted at step 10, continued: the same state and history bit for bit.
+  run(text + "[time]\nend_time = 2.0\n[stop]\nmax_steps = 10\n", "only-b");
+  const RunSummary c = run(text + "[time]\nend_time = 2.0\n", "only-c", "only-b");
+  EXPECT_EQ(c.totalSteps, a.totalSteps);
+  expectSameTransport("only-a", "only-c");
+}
+
+TEST(TransportRun, CoupledBlockShrinksUnderItsBondsAndRestartsBitwise) {
+  // Mass scaling 1e6: the mechanical step is 1000 x the unscaled one, still ~100 per transport step.
+  std::string text = std::string(kBlock) +
+                     "[time]\ndt_fraction_of_critical = 0.5\nend_time = 0.6\nmass_scaling = 1e6\n"
+                     "[damping]\nkind = \"local\"\ncoefficient = 0.3\n";
+  const RunSummary a = run(text, "coupled-a");
+  EXPECT_EQ(a.stopReason, "end_time");
+  std::printf("coupled block: %llu mechanical steps, transport every %.0f, mass ratio %.4f, %llu of %llu bonds broken, "
+              "energy residual %.3g\n",
+              static_cast<unsigned long long>(a.totalSteps), a.transportDt / a.dt, a.massRatio,
+              static_cast<unsigned long long>(a.brokenBonds), static_cast<unsigned long long>(a.bonds), a.energyResidual);
+  EXPECT_GT(a.transportDt / a.dt, 10.0);
+  EXPECT_LT(std::fabs(a.energyResidual), 1e-10);
+  EXPECT_LT(a.massRatio, 0.2);
+  // The bonds pulled the block together: its bounding box follows the particles' shrinkage
+  // (Eq. 36 keeps l_b / (r_i + r_j)), within 3 % of (Y / 0.625)^{1/3}.
+  test::H5File h((dir() / "coupled-a.h5").string());
+  const std::vector<double> x0 = h.read("/snapshots/000000/particles/position"), x1 = h.read(h.lastSnapshot() + "/particles/position");
+  const auto extent = [](const std::vector<double>& x) {
+    double lo = 1e9, hi = -1e9;
+    for (std::size_t k = 0; k < x.size(); k += 3) lo = std::min(lo, x[k]), hi = std::max(hi, x[k]);
+    return hi - lo;
+  };
+  const double expected = std::cbrt(a.massRatio / 0.625);
+  EXPECT_NEAR(extent(x1) / extent(x0), expected, 0.03 * expected);
+  run(text + "[stop]\nmax_steps = 1500\n", "coupled-b");
+  const RunSummary c = run(text, "coupled-c", "coupled-b");
+  EXPECT_EQ(c.totalSteps, a.totalSteps);
+  expectSameTransport("coupled-a", "coupled-c");
+}
+
+}  // namespace
+}  // namespace pbpm
