@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "common/error.h"
 #include "imaging/voxelize.h"
@@ -20,16 +21,57 @@ void validate(const BondingParams& p) {
   std::snprintf(b, sizeof b, "%g", p.initialRadiusFactor);
   require(std::isfinite(p.initialRadiusFactor) && p.initialRadiusFactor > 0 && p.initialRadiusFactor <= 1, "bonding",
           std::string("initial_radius_factor is ") + b + "; expected a value in (0, 1] (fraction of the particle radius)");
+  std::snprintf(b, sizeof b, "%g", p.targetRatio);
+  require(std::isfinite(p.targetRatio) && p.targetRatio >= 0 && p.targetRatio <= 100, "bonding",
+          std::string("target_ratio is ") + b + "; expected bonds per particle in [0, 100] (0: use max_gap)");
 }
 
-BondList findBonds(ParticlesView P, const BondingParams& p) {
-  validate(p);
+namespace {
+
+// The surface gaps of all pairs closer than `cap` (each pair once).
+std::vector<double> pairGaps(ParticlesView P, double rmax, double cap) {
+  const std::size_t n = P.count;
+  const CellGrid grid(P.position, n, std::max(2 * rmax + cap, 1e-12));
+  std::vector<double> gaps;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* xi = P.position + 3 * i;
+    grid.forEachCandidate(xi, [&](std::uint32_t j) {
+      if (j <= i) return;
+      const double* xj = P.position + 3 * std::size_t(j);
+      const double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
+      const double gap = std::sqrt(dx * dx + dy * dy + dz * dz) - P.radius[i] - P.radius[j];
+      if (gap < cap) gaps.push_back(gap);
+    });
+  }
+  return gaps;
+}
+
+}  // namespace
+
+BondList findBonds(ParticlesView P, const BondingParams& given) {
+  validate(given);
   validateStructure(P, BondsView{}, "bonding");
   BondList out;
   const std::size_t n = P.count;
   if (n < 2) return out;
   double rmax = 0;
   for (std::size_t i = 0; i < n; ++i) rmax = std::max(rmax, P.radius[i]);
+  BondingParams p = given;
+  if (p.targetRatio > 0) {
+    std::vector<double> gaps = pairGaps(P, rmax, 2 * rmax);
+    const auto want = static_cast<std::size_t>(std::llround(p.targetRatio * double(n)));
+    if (want == 0 || want > gaps.size()) {
+      char b[200];
+      std::snprintf(b, sizeof b, "target_ratio %g asks for %zu bonds; the pairs closer than 2 r_max give %zu", p.targetRatio,
+                    want, gaps.size());
+      throw InputError(std::string("bonding: ") + b + "; expected a smaller ratio");
+    }
+    std::nth_element(gaps.begin(), gaps.begin() + (want - 1), gaps.end());
+    // Strictly below the next gap: exactly `want` bonds unless gaps tie.
+    const double g = gaps[want - 1];
+    p.maxGap = std::nextafter(g, std::numeric_limits<double>::infinity());
+  }
+  out.maxGap = p.maxGap;
   const double cell = std::max(2 * rmax + p.maxGap, 1e-12);
   const CellGrid grid(P.position, n, cell);
   constexpr std::size_t kBlock = 1024;

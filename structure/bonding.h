@@ -17,6 +17,10 @@ namespace pbpm {
 struct BondingParams {
   double maxGap = 130e-6;             // m (paper)
   double initialRadiusFactor = 1.0;   // initial r_bond / min(r_i, r_j)
+  // > 0: ignore maxGap and choose the gap that gives this many bonds per particle (the paper's
+  // "about 10 : 1"): the (ratio x N)-th smallest surface gap among the pairs closer than
+  // 2 r_max, bonds with gaps below it (strict, as for maxGap). The chosen gap is reported.
+  double targetRatio = 0.0;
 };
 
 void validate(const BondingParams& p);
@@ -25,6 +29,7 @@ struct BondList {
   std::vector<std::int64_t> pair;  // M x 2, i < j, sorted by (i, j)
   std::vector<double> length0;     // M, m: centre distance
   std::vector<double> radius;      // M, m: initial radius
+  double maxGap = 0;               // m: the gap used (BondingParams::maxGap, or the one targetRatio found)
 };
 
 // Cell-grid search (cells of 2 r_max + maxGap); parallel, output independent of threads.

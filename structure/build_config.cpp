@@ -238,6 +238,9 @@ const std::vector<Entry>& entries() {
                        [](BuildParams& p) -> double& { return p.bonding.maxGap; }));
     t.push_back(number("bonding.initial_radius_factor", "", "initial bond radius / smaller particle radius",
                        [](BuildParams& p) -> double& { return p.bonding.initialRadiusFactor; }));
+    t.push_back(number("bonding.target_ratio", "target-bond-ratio",
+                       "bonds per particle to aim for (0: off): the gap is chosen to give it and max_gap is ignored",
+                       [](BuildParams& p) -> double& { return p.bonding.targetRatio; }));
     t.push_back(number("trimming.max_pore_fraction", "", "shrink bonds until their pore fraction is below this (paper: 0.05)",
                        [](BuildParams& p) -> double& { return p.trimming.maxPoreFraction; }));
     t.push_back(number("trimming.min_diameter_voxels", "", "delete bonds whose final diameter is at most this (paper: 2 voxels)",

@@ -114,6 +114,7 @@ Structure buildStructure(const BitMask& solid, const BuildParams& p, BuildReport
   BondList bl = findBonds(s.particles(), p.bonding);
   rep.bondsFound = bl.length0.size();
   rep.bondRatioFound = double(rep.bondsFound) / double(s.particleCount());
+  rep.bondMaxGap = bl.maxGap;
   step("bonding", t);
 
   // 4. trimming

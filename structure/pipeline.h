@@ -62,6 +62,7 @@ struct BuildReport {
   std::size_t particles = 0;
   std::size_t bondsFound = 0, bondsReduced = 0, bondsDeleted = 0, bondsEmpty = 0, bonds = 0;
   double bondRatioFound = 0, bondRatio = 0;  // bonds per particle
+  double bondMaxGap = 0;                     // m: the gap used for bonding (chosen with bonding.target_ratio)
   NormalizeResult normalize;          // without radii
   std::array<double, 3> bondRadiusMeanByAxis{0, 0, 0};  // mean final radius of bonds closest to each axis (m)
   double bondRadiusMean = 0, bondRadiusMin = 0, bondRadiusMax = 0;  // m

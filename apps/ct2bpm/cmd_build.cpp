@@ -139,7 +139,8 @@ Runner addBuildCommand(CLI::App& app) {
     s.attributes["source_dims"] = std::to_string(r.solid.geom.dims[0]) + " " + std::to_string(r.solid.geom.dims[1]) +
                                   " " + std::to_string(r.solid.geom.dims[2]);
     s.attributes["result.hull"] = rep.hull;
-    s.attributes["result.hull_volume"] = g17(rep.hullVolume);  // m^3: bpm-run's structure.bulk_density needs it
+    s.attributes["result.hull_volume"] = g17(rep.hullVolume);
+    s.attributes["result.bond_max_gap"] = g17(rep.bondMaxGap);  // m^3: bpm-run's structure.bulk_density needs it
     s.attributes["result.packing_porosity"] = g17(rep.packing.porosity);
     s.attributes["result.packing_mean_overlap_r"] = g17(rep.packing.meanOverlap);
     s.attributes["result.packing_max_overlap_r"] = g17(rep.packing.maxOverlap);
@@ -195,7 +196,7 @@ Runner addBuildCommand(CLI::App& app) {
                              {"structure_particles", rep.structureParticlePorosity},
                              {"structure", rep.structurePorosity}};
     j["carving"] = {{"deleted", rep.carvedParticles}, {"particles", rep.particles}};
-    j["bonding"] = {{"bonds", rep.bondsFound}, {"ratio", rep.bondRatioFound}};
+    j["bonding"] = {{"bonds", rep.bondsFound}, {"ratio", rep.bondRatioFound}, {"max_gap_m", rep.bondMaxGap}};
     j["trimming"] = {{"reduced", rep.bondsReduced}, {"deleted", rep.bondsDeleted}, {"empty", rep.bondsEmpty},
                      {"bonds", rep.bonds}, {"ratio", rep.bondRatio}};
     const NormalizeResult& nr = rep.normalize;

@@ -127,7 +127,7 @@ std::size_t coreParticle(const TransportState& s) {
 
 std::string TransportLimit::describe() const {
   char b[160];
-  std::snprintf(b, sizeof b, "explicit transport limit %.4g s (C / (sum G + A h) of particle %lld)", dt,
+  std::snprintf(b, sizeof b, "explicit transport stability limit %.4g s (C / (sum G + A h) of particle %lld)", dt,
                 static_cast<long long>(particle));
   return b;
 }

@@ -299,7 +299,7 @@ std::vector<std::uint8_t> brokenFlags(const std::vector<std::uint8_t>& status) {
 // Writer
 
 ResultsWriter::ResultsWriter(const std::string& path, const ResultsInfo& info, const State<double>& s)
-    : path_(path), precision_(info.precision) {
+    : path_(path), precision_(info.precision), mechanicsFields_(info.mechanicsFields) {
   if (precision_ != "double" && precision_ != "float")
     throw std::logic_error("ResultsWriter: precision '" + precision_ + "'; expected double or float");
   silenceHdf5();
@@ -340,26 +340,30 @@ void ResultsWriter::snapshot(const State<double>& s, const std::vector<FieldRef>
   Hid p = group(g, "particles");
   const ParticleArrays<double>& q = s.particles;
   put(p, "position", q.position, "m", false);
-  put(p, "velocity", q.velocity, "m/s", false);
-  put(p, "angular_velocity", q.angularVelocity, "rad/s", false);
-  put(p, "force", q.force, "N", false);
-  put(p, "torque", q.torque, "N m", false);
+  if (mechanicsFields_) {
+    put(p, "velocity", q.velocity, "m/s", false);
+    put(p, "angular_velocity", q.angularVelocity, "rad/s", false);
+    put(p, "force", q.force, "N", false);
+    put(p, "torque", q.torque, "N m", false);
+  }
   put(p, "radius", q.radius, "m", false);
   put(p, "mass", q.mass, "kg", false);
   put(p, "flags", q.flags, "1", false);
   Hid b = group(g, "bonds");
   put(b, "radius", s.bonds.radius, "m", false);
-  put(b, "rest_length", s.bonds.restLength, "m", false);
-  put(b, "status", s.bonds.status, "1", false);
   put(b, "broken", brokenFlags(s.bonds.status), "1", false);
-  put(b, "shear_force", s.bonds.shearForce, "N", false);
-  put(b, "bending_moment", s.bonds.bendingMoment, "N m", false);
-  put(b, "torsion_moment", s.bonds.torsionMoment, "N m", false);
+  if (mechanicsFields_) {
+    put(b, "rest_length", s.bonds.restLength, "m", false);
+    put(b, "status", s.bonds.status, "1", false);
+    put(b, "shear_force", s.bonds.shearForce, "N", false);
+    put(b, "bending_moment", s.bonds.bendingMoment, "N m", false);
+    put(b, "torsion_moment", s.bonds.torsionMoment, "N m", false);
+  }
   std::vector<Vec3d> wallPoint;
   for (const auto& w : s.walls.plane) wallPoint.push_back(w.point);
   Hid w = group(g, "walls");
   put(w, "point", wallPoint, "m", false);
-  SnapshotInfo info{index, s.step, s.time, {}, {}};
+  SnapshotInfo info{index, s.step, s.time, {}, {}, mechanicsFields_};
   for (const FieldRef& f : particleFields) {
     put(p, f.name, *f.data, f.unit.c_str(), false);
     info.particleFields.push_back(f.name);
@@ -387,7 +391,7 @@ void ResultsWriter::copySnapshots(const std::string& from, std::uint64_t maxStep
     if (!keep(step, time)) continue;
     const std::string to = snapshotName(snapshots_.size());
     wcheck(H5Ocopy(src, name.c_str(), file_, to.c_str(), H5P_DEFAULT, H5P_DEFAULT), "copy " + name + " from " + from);
-    snapshots_.push_back({snapshots_.size(), step, time, particleFields, bondFields});
+    snapshots_.push_back({snapshots_.size(), step, time, particleFields, bondFields, mechanicsFields_});
   }
 }
 

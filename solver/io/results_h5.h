@@ -73,6 +73,9 @@ struct ResultsInfo {
   std::string scene;          // resolved scene (TOML)
   std::string sceneFile, structureFile, backend, restartedFrom;
   std::string precision = "double";  // the run's real type: "double" or "float"
+  // false (runs without mechanics): snapshots hold position, radius, mass, flags, bond radius and
+  // broken flags, plus the FieldRefs, not the (zero) velocities, forces and bond loads.
+  bool mechanicsFields = true;
 };
 
 struct SnapshotInfo {
@@ -80,6 +83,7 @@ struct SnapshotInfo {
   std::uint64_t step = 0;
   double time = 0;
   std::vector<std::string> particleFields, bondFields;  // the FieldRef names it holds (for the .xdmf)
+  bool mechanics = true;                                // it holds the mechanics fields
 };
 
 class ResultsWriter {
@@ -110,6 +114,7 @@ public:
 
 private:
   std::string path_, precision_;
+  bool mechanicsFields_ = true;
   long long file_ = -1;
   std::vector<SnapshotInfo> snapshots_;
 };

@@ -51,9 +51,11 @@ std::string resultsXdmf(const std::vector<SnapshotInfo>& snaps, std::size_t n, s
     item(o, h5, g + "/particles/position", N + " 3", "Float", 8);
     o << "        </Geometry>\n";
     attribute(o, h5, "radius", "Scalar", "Node", g + "/particles/radius", N);
-    attribute(o, h5, "velocity", "Vector", "Node", g + "/particles/velocity", N + " 3");
-    attribute(o, h5, "angular_velocity", "Vector", "Node", g + "/particles/angular_velocity", N + " 3");
-    attribute(o, h5, "force", "Vector", "Node", g + "/particles/force", N + " 3");
+    if (s.mechanics) {
+      attribute(o, h5, "velocity", "Vector", "Node", g + "/particles/velocity", N + " 3");
+      attribute(o, h5, "angular_velocity", "Vector", "Node", g + "/particles/angular_velocity", N + " 3");
+      attribute(o, h5, "force", "Vector", "Node", g + "/particles/force", N + " 3");
+    }
     attribute(o, h5, "flags", "Scalar", "Node", g + "/particles/flags", N, "UChar", 1);
     for (const std::string& f : s.particleFields)
       attribute(o, h5, xmlEscape(f).c_str(), "Scalar", "Node", g + "/particles/" + xmlEscape(f), N);
@@ -67,10 +69,12 @@ std::string resultsXdmf(const std::vector<SnapshotInfo>& snaps, std::size_t n, s
       o << "        </Geometry>\n";
       attribute(o, h5, "bond_radius", "Scalar", "Cell", g + "/bonds/radius", M);
       attribute(o, h5, "broken", "Scalar", "Cell", g + "/bonds/broken", M, "UChar", 1);
-      attribute(o, h5, "rest_length", "Scalar", "Cell", g + "/bonds/rest_length", M);
-      attribute(o, h5, "shear_force", "Vector", "Cell", g + "/bonds/shear_force", M + " 3");
-      attribute(o, h5, "bending_moment", "Vector", "Cell", g + "/bonds/bending_moment", M + " 3");
-      attribute(o, h5, "torsion_moment", "Scalar", "Cell", g + "/bonds/torsion_moment", M);
+      if (s.mechanics) {
+        attribute(o, h5, "rest_length", "Scalar", "Cell", g + "/bonds/rest_length", M);
+        attribute(o, h5, "shear_force", "Vector", "Cell", g + "/bonds/shear_force", M + " 3");
+        attribute(o, h5, "bending_moment", "Vector", "Cell", g + "/bonds/bending_moment", M + " 3");
+        attribute(o, h5, "torsion_moment", "Scalar", "Cell", g + "/bonds/torsion_moment", M);
+      }
       for (const std::string& f : s.bondFields)
         attribute(o, h5, xmlEscape(f).c_str(), "Scalar", "Cell", g + "/bonds/" + xmlEscape(f), M);
       o << "      </Grid>\n";

@@ -142,6 +142,7 @@ RunSummary runTransport(const RunOptions& opt, const RunConfig& cfg, std::option
   info.backend = pass->name();
   info.restartedFrom = opt.restart;
   info.precision = "double";
+  info.mechanicsFields = false;
   const fs::path outPath(opt.out);
   AtomicOutput h5(outPath);
   State<double> mech = makeState<double>(scene);

@@ -45,6 +45,16 @@ if "$bin" -q --precision float --scene "$good" --out "$dir/float_run.h5" > "$dir
 else
   echo "FAIL: the float run for the restart case failed: $(cat "$dir/float_run.txt")"; fail=1
 fi
+# Conversion scenes: a thermal step above its stability limit, moisture outside [0, 1), an unknown law.
+sp=$src/data/scenes/validation/single-particle-1173K.toml
+sed -e 's/^dt = 2e-4/dt = 1.0/' "$sp" > "$dir/thermal_dt.toml"
+expect2 "thermal_dt.toml" "thermal.dt" "stability limit" "allow_above_limit" -- --scene "$dir/thermal_dt.toml" --out "$dir/r.h5"
+sed -e 's/^moisture_fraction = 0.08/moisture_fraction = 1.2/' "$sp" > "$dir/moisture.toml"
+expect2 "moisture.toml" "thermal.moisture_fraction" "[0, 1)" -- --scene "$dir/moisture.toml" --out "$dir/r.h5"
+sed -e 's/^heat_capacity = "table1"/heat_capacity = "dulong-petit"/' "$sp" > "$dir/law.toml"
+expect2 "law.toml" "thermal.heat_capacity" "table1" -- --scene "$dir/law.toml" --out "$dir/r.h5"
+sed -e 's/^convection = 550.0/convection = -550.0/' "$sp" > "$dir/neg_h.toml"
+expect2 "neg_h.toml" "thermal.convection" ">= 0" -- --scene "$dir/neg_h.toml" --out "$dir/r.h5"
 expect2 "--out" -- --scene "$good"
 if ls "$dir" | grep -q -e '\.tmp-' -e '^r\.' ; then echo "FAIL: output left behind: $(ls "$dir")"; fail=1; fi
 [ $fail -eq 0 ] && echo "bpm-run bad input: all cases exit 2 with file and field named, nothing left behind"

@@ -112,6 +112,22 @@ TEST(TransportRun, TransportOnlyBlockConvertsShrinksAndRestartsBitwise) {
   expectSameTransport("only-a", "only-c");
 }
 
+// Halving the transport step changes the final mass ratio by < 0.1 % (the conversion issue's
+// criterion; the explicit step is first order in dt).
+TEST(TransportRun, HalvingTheTransportStepChangesTheMassRatioBelow1e3) {
+  std::string text = kBlock;
+  text.replace(text.find("[physics]\n"), 10, "[physics]\nmechanics = false\n");
+  text += "[time]\nend_time = 0.5\n";
+  const RunSummary a = run(text, "dt-full");
+  std::string half = text;
+  half.replace(half.find("dt_fraction_of_limit = 0.5"), 26, "dt_fraction_of_limit = 0.25");
+  const RunSummary b = run(half, "dt-half");
+  std::printf("t = 0.5 s: mass ratio %.6f (dt %.4g s) vs %.6f (dt %.4g s): relative change %.2e\n", a.massRatio,
+              a.transportDt, b.massRatio, b.transportDt, std::fabs(a.massRatio / b.massRatio - 1));
+  EXPECT_LT(std::fabs(a.massRatio / b.massRatio - 1), 1e-3);
+  EXPECT_NE(a.massRatio, b.massRatio);
+}
+
 TEST(TransportRun, CoupledBlockShrinksUnderItsBondsAndRestartsBitwise) {
   // Mass scaling 1e6: the mechanical step is 1000 x the unscaled one, still ~100 per transport step.
   std::string text = std::string(kBlock) +

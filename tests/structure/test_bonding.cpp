@@ -65,3 +65,29 @@ TEST(Bonding, RejectsBadParameters) {
   p.initialRadiusFactor = 1.5;
   EXPECT_THROW(findBonds({x.data(), r.data(), 1}, p), InputError);
 }
+
+// bonding.target_ratio: the gap is chosen so that the bond count is ratio x N (random radii and
+// positions: no ties), and bonding with that gap as max_gap gives the same bonds.
+TEST(Bonding, TargetRatioFindsTheGap) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> U(0, 2e-3), R(80e-6, 140e-6);
+  const std::size_t n = 1200;
+  std::vector<double> x(3 * n), r(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) x[3 * i + a] = 2 * U(rng);  // 4 mm box: solid fraction ~0.1, gaps > 0
+    r[i] = R(rng);
+  }
+  const ParticlesView P{x.data(), r.data(), n};
+  for (double ratio : {1.0, 2.5, 4.0}) {
+    BondingParams p;
+    p.targetRatio = ratio;
+    const BondList b = findBonds(P, p);
+    EXPECT_EQ(b.length0.size(), static_cast<std::size_t>(std::llround(ratio * n))) << ratio;
+    BondingParams q;
+    q.maxGap = b.maxGap;
+    EXPECT_EQ(findBonds(P, q).pair, b.pair);
+  }
+  BondingParams bad;
+  bad.targetRatio = 10;  // more bonds than there are pairs closer than 2 r_max (5089)
+  EXPECT_THROW(findBonds(P, bad), InputError);
+}
