@@ -14,8 +14,9 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 scenes=("$@")
 [ ${#scenes[@]} -eq 0 ] && scenes=(673K-h450 673K 873K 923K 1123K 1173K)
 mkdir -p "$out"
-structure="$out/cylinder-R3mm-L15mm-k.h5"
-if [ ! -f "$structure" ]; then
+# STRUCTURE=path overrides the structure (e.g. the generator's flux-normalized one, to compare).
+structure=${STRUCTURE:-$out/cylinder-R3mm-L15mm-k.h5}
+if [ -z "${STRUCTURE:-}" ] && [ ! -f "$structure" ]; then
   "$build/apps/ct2bpm" -q conductivity --structure "$here/data/structures/cylinder-R3mm-L15mm.h5" --margin 0.3mm \
     --out "$structure" --json "$out/conductivity.json"
 fi

@@ -205,20 +205,21 @@ TransportPass::TransportPass(TransportState& state, const Scene& scene)
       mechanics_(scene.thermal.mechanics),
       inc_(bondIncidence(state.pair, state.size())) {
   conductance_.assign(state.bonds(), 0.0);
+  conductivity_.assign(state.size(), 0.0);
   nextT_.assign(state.size(), 0.0);
 }
 
 double TransportPass::step(double dt) {
   TransportState& s = s_;
+  // Each particle's k once (the same value the bond law would compute twice per bond).
+  parallelFor(s.size(), [&](std::size_t k) { conductivity_[k] = particleConductivity(laws_.species, s.biomass[k], s.charMass[k]); });
   parallelFor(s.bonds(), [&](std::size_t b) {
     if (!s.bondIntact[b]) {
       conductance_[b] = 0.0;
       return;
     }
     const auto [i, j] = s.pair[b];
-    conductance_[b] = bondConductance(particleConductivity(laws_.species, s.biomass[i], s.charMass[i]),
-                                      particleConductivity(laws_.species, s.biomass[j], s.charMass[j]),
-                                      s.bondRadius[b], bondDistance(s, b, mechanics_));
+    conductance_[b] = bondConductance(conductivity_[i], conductivity_[j], s.bondRadius[b], bondDistance(s, b, mechanics_));
   });
   struct Acc {
     double heatIn = 0, sensible = 0, latent = 0, reaction = 0, evaporated = 0, volatiles = 0;

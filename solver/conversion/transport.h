@@ -109,7 +109,7 @@ private:
   ShrinkageParams shrink_;
   bool chemistry_, shrinkage_, mechanics_;
   BondIncidence inc_;
-  std::vector<double> conductance_, nextT_;
+  std::vector<double> conductance_, conductivity_, nextT_;
 };
 
 // Makes a transport backend; the CUDA build passes a factory that calls makeCudaTransport, so the

@@ -41,9 +41,10 @@ struct PyrolysisStep {
 
 // The exact step of Eqs. 20-22 at fixed T.
 PBPM_HD PyrolysisStep pyrolysisStep(const PyrolysisParams& p, double biomass, double T, double dt) {
+  if (!(biomass > 0)) return {0.0, 0.0, 0.0};  // converted: no rates to evaluate
   const PyrolysisRates r = pyrolysisRates(p, T);
   const double K = r.total();
-  if (!(K > 0) || !(biomass > 0)) return {0.0, 0.0, 0.0};
+  if (!(K > 0)) return {0.0, 0.0, 0.0};
   // -expm1 keeps the tiny conversions of a cold particle accurate (1 - e^{-x} for x ~ 1e-20).
   // hdExp/hdExpm1 (hd_math.h): the same bits on the CPU and the GPU, unlike std::exp.
   const double consumed = -biomass * hdExpm1(-K * dt);

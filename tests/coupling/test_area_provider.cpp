@@ -1,0 +1,103 @@
+// The imaging area provider (coupling/imaging_area_provider.h) that bpm-run injects for in-run
+// surface re-detection: areas of known bodies, and a coupled run that re-detects them.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "common/error.h"
+#include "coupling/imaging_area_provider.h"
+#include "scratch_dir.h"
+#include "solver/io/run.h"
+
+namespace pbpm {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::vector<double> areasOf(const std::vector<Vec3d>& x, const std::vector<double>& r,
+                            const std::vector<ParticlePair>& pairs, const std::vector<double>& rb) {
+  const std::vector<std::uint8_t> intact(pairs.size(), 1);
+  const auto p = makeImagingAreaProvider(12e-6, 100e-6);
+  return p->areas({&x, &r, &pairs, &rb, &intact});
+}
+
+// A lone sphere of r = 130 um (10.8 voxels): the normal-weighted voxel area against 4 pi r^2
+// (measured -7.1 %: at 10.8 voxels the sphere is strongly curved for the 3x3x3 normal estimate;
+// imaging/surface.h measures -1.9 % on a R = 40 voxel cylinder). Bound: 10 %.
+TEST(ImagingAreaProvider, LoneSphere) {
+  const std::vector<double> a = areasOf({{0, 0, 0}}, {130e-6}, {}, {});
+  ASSERT_EQ(a.size(), 1u);
+  std::printf("lone sphere: %.4f of 4 pi r^2\n", a[0] / (4 * kPi * 130e-6 * 130e-6));
+  EXPECT_NEAR(a[0] / (4 * kPi * 130e-6 * 130e-6), 1.0, 0.10);
+}
+
+// Two touching spheres hide their contact region and the neck the 100 um probe cannot reach:
+// each has less than a lone sphere's area, symmetrically; a bond between spheres 40 um apart
+// changes the areas (its mantle is exposed, the gap is bridged), and removing it (broken) gives
+// back the unbonded areas exactly.
+TEST(ImagingAreaProvider, ContactsAndBondsChangeTheAreas) {
+  const std::vector<double> r = {130e-6, 130e-6};
+  const double lone = areasOf({{0, 0, 0}}, {130e-6}, {}, {})[0];
+  const std::vector<double> touching = areasOf({{0, 0, 0}, {260e-6, 0, 0}}, r, {}, {});
+  std::printf("touching pair: %.4f and %.4f of a lone sphere\n", touching[0] / lone, touching[1] / lone);
+  EXPECT_LT(touching[0] + touching[1], 2 * 0.98 * lone);  // measured 0.9705
+  EXPECT_NEAR(touching[0], touching[1], 0.05 * touching[0]);  // voxels on the mid-plane go to the lower index
+  const std::vector<Vec3d> x = {{0, 0, 0}, {300e-6, 0, 0}};
+  const std::vector<double> apart = areasOf(x, r, {}, {});
+  const std::vector<double> bonded = areasOf(x, r, {{0, 1}}, {100e-6});
+  EXPECT_GT(std::fabs(bonded[0] - apart[0]), 0.005 * apart[0]);
+  const std::vector<std::uint8_t> broken = {0};
+  const std::vector<ParticlePair> pairs = {{0, 1}};
+  const std::vector<double> rb = {100e-6};
+  const auto p = makeImagingAreaProvider(12e-6, 100e-6);
+  EXPECT_EQ(p->areas({&x, &r, &pairs, &rb, &broken}), apart);
+}
+
+// A coupled run with a surface update every 0.05 s: the updates happen and are reported.
+TEST(ImagingAreaProvider, CoupledRunReDetectsTheSurface) {
+  const std::filesystem::path dir = test::scratchDir("pbpm_area_provider_");
+  const std::string scene = R"(
+format_version = 1
+[physics]
+thermal = true
+chemistry = true
+shrinkage = true
+[[particle_material]]
+name = "wood"
+[[block]]
+size = [4, 4, 4]
+radius = 130e-6
+spacing = 262e-6
+bond_radius = 60e-6
+[thermal]
+dt_fraction_of_limit = 0.5
+bed_temperature = 1173.0
+external_area = "sphere"
+surface_update_interval = 0.05
+[time]
+dt_fraction_of_critical = 0.5
+end_time = 0.2
+mass_scaling = 1e6
+[damping]
+kind = "local"
+coefficient = 0.3
+)";
+  std::ofstream(dir / "s.toml") << scene;
+  RunOptions o;
+  o.scene = (dir / "s.toml").string();
+  o.out = (dir / "r.h5").string();
+  o.quiet = true;
+  o.areaProvider = &makeImagingAreaProvider;
+  const RunSummary s = runScene(o);
+  std::printf("%llu surface updates in %.3f s wall\n", static_cast<unsigned long long>(s.surfaceUpdates), s.surfaceSeconds);
+  EXPECT_GE(s.surfaceUpdates, 3u);
+  EXPECT_LE(s.surfaceUpdates, 4u);
+  // Without the provider the same scene is refused (exit 2 in bpm-run).
+  o.areaProvider = nullptr;
+  EXPECT_THROW(runScene(o), InputError);
+}
+
+}  // namespace
+}  // namespace pbpm
