@@ -134,7 +134,7 @@ struct ThermalSettings {
   bool chemistry = false;  // drying and devolatilization (Eqs. 19-23); needs thermal
   bool shrinkage = false;  // Eqs. 33-37; needs chemistry
   double dt = 0.0;                    // s, the transport step (0: dtFractionOfLimit decides)
-  double dtFractionOfLimit = 0.5;     // dt = this x the stability limit when dt is 0
+  double dtFractionOfLimit = 0.9;     // dt = this x the stability limit when dt is 0 (bench/NOTES.md: 0.9 vs 0.25 changes the 1173 K pellet's final mass ratio by 1.1e-5)
   bool allowAboveLimit = false;       // run a dt above the stability limit (not monotone)
   double initialTemperature = 300;    // K, every particle
   double moistureFraction = 0.08;     // wet-basis moisture mass fraction at t = 0, in [0, 1)

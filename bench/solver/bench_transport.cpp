@@ -40,6 +40,7 @@ struct Options {
   double bondReach = 1.5;
   double simulatedTime = 60;
   int threads = 0;
+  double dtFraction = 0.9;
   long maxSteps = 0;
   bool cpu = true, gpu = true, shrinkage = true;
 };
@@ -124,6 +125,8 @@ int main(int argc, char** argv) {
   app.add_option("--bond-reach", o.bondReach, "bonds between particles closer than this many spacings (1.5: face + edge)");
   app.add_option("--time", o.simulatedTime, "simulated seconds")->check(CLI::PositiveNumber);
   app.add_option("--threads", o.threads, "TBB threads of the CPU run (0: all)")->check(CLI::NonNegativeNumber);
+  app.add_option("--dt-fraction", o.dtFraction, "transport step / stability limit (0.9: the scenes' default)")
+      ->check(CLI::Range(1e-3, 1.0));
   app.add_option("--max-steps", o.maxSteps, "stop after this many steps (0: --time decides)")->check(CLI::NonNegativeNumber);
   app.add_flag("--no-cpu", noCpu, "skip the CPU run");
   app.add_flag("--no-gpu", noGpu, "skip the CUDA run");
@@ -140,7 +143,7 @@ int main(int argc, char** argv) {
     const pbpm::TransportState st0 = pbpm::makeTransportState(scene);
     const pbpm::TransportLimit lim = pbpm::transportLimit(st0, scene);
     const double build = pbpm::bench::now() - t0;
-    const double dt = 0.5 * lim.dt;
+    const double dt = o.dtFraction * lim.dt;
     long steps = static_cast<long>(std::ceil(o.simulatedTime / dt - 1e-9));
     if (o.maxSteps > 0) steps = std::min(steps, o.maxSteps);
     std::fprintf(stderr, "bench_transport: %zu particles, %zu bonds, %s; dt %.4g s, %ld steps\n", st0.size(),
