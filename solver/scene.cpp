@@ -78,6 +78,9 @@ static void validateThermal(const Scene& s) {
     checkRange(v, 0, kInf, false, false, std::string("thermal.laws.pyrolysis.") + f);
   checkRange(L.pyrolysis.heat, -kInf, kInf, false, false, "thermal.laws.pyrolysis.heat");
   checkRange(t.shrink.alpha, 0, 1, false, true, "thermal.shrink.alpha");
+  if (t.shrinkage && !(L.pyrolysis.charFrequency > 0))
+    fail("thermal.laws.pyrolysis.charFrequency", "0 with shrinkage on",
+         "> 0 (without char a converted particle would shrink to nothing)");
   checkRange(t.surfaceUpdateInterval, 0, kInf, false, false, "thermal.surfaceUpdateInterval");
   checkRange(t.externalAreaTotal, 0, kInf, false, false, "thermal.externalAreaTotal");
   checkRange(t.surfaceVoxelSize, 0, kInf, true, false, "thermal.surfaceVoxelSize");

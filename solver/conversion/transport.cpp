@@ -138,8 +138,13 @@ TransportLimit transportLimit(const TransportState& s, const Scene& scene) {
   const double hBed = externalHtc(L.external, std::max(L.external.bedTemperature, t.initialTemperature));
   // Full conversion: char yield of the kinetics at the bed temperature (the lowest a heating
   // particle reaches: the char share of the rates falls with T), shrunk with Eqs. 33-35.
-  const PyrolysisRates r = pyrolysisRates(L.pyrolysis, L.external.bedTemperature);
-  const double yield = r.total() > 0 ? r.toChar / r.total() : 1.0;
+  // The char share of the rates is monotone in T between T0 and T_bed (one exponential ratio per
+  // pair of activation energies): its minimum over the run is at one end.
+  const auto charShare = [&](double T) {
+    const PyrolysisRates r = pyrolysisRates(L.pyrolysis, T);
+    return r.total() > 0 ? r.toChar / r.total() : 1.0;
+  };
+  const double yield = std::min(charShare(L.external.bedTemperature), charShare(t.initialTemperature));
   std::vector<double> scale(s.size(), 1.0);
   if (t.shrinkage)
     for (std::size_t k = 0; k < s.size(); ++k) {
@@ -158,7 +163,7 @@ TransportLimit transportLimit(const TransportState& s, const Scene& scene) {
         ki = particleConductivity(L.species, s.biomass[i], s.charMass[i]);
         kj = particleConductivity(L.species, s.biomass[j], s.charMass[j]);
       } else {
-        ki = kj = std::min(L.species.biomassConductivity, L.species.charConductivity);
+        ki = kj = L.species.charConductivity;  // all dry mass is char
         const double f = bondShrinkFactor(scale[i] * s.radius0[i], scale[j] * s.radius0[j], s.radius0[i], s.radius0[j]);
         radius = s.bondRadius0[b] * f;
         length = s.bondLength0[b] * f;

@@ -43,6 +43,9 @@ struct TransportState {
   double time = 0;                                  // s
   std::uint64_t step = 0;
   double lastLimit = 0;                             // s: the local stability limit of the last step
+  // Coupled runs: the broken-bond count and the time of the last surface update (their triggers).
+  std::uint64_t surfaceBroken = 0;
+  double surfaceTime = 0;
   std::size_t size() const { return temperature.size(); }
   std::size_t bonds() const { return pair.size(); }
 };

@@ -16,8 +16,16 @@ CoupledTransport<T>::CoupledTransport(const RunConfig& cfg, Simulation<T>& sim, 
   limit_ = transportLimit(st_, scene_);
   const double wanted = transportTimestep(cfg, limit_);
   // The transport step is a whole number of mechanical steps, at most the wanted one.
-  substeps_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::floor(wanted / sim.dt() * (1 + 1e-12))));
+  const double ratio = std::floor(wanted / sim.dt() * (1 + 1e-12));
+  substeps_ = ratio < 1 ? 1 : ratio > 1e9 ? std::uint64_t(1000000000) : static_cast<std::uint64_t>(ratio);
   dt_ = double(substeps_) * sim.dt();
+  if (dt_ > limit_.dt && !t.allowAboveLimit) {
+    std::ostringstream o;
+    o.precision(4);
+    o << cfg.sceneFile << ": the mechanical step time.dt = " << sim.dt() << " s is above the " << limit_.describe()
+      << " (a transport step is at least one mechanical step); use a smaller time.dt or mass scaling";
+    throw InputError(o.str());
+  }
   // l_b0 of Eq. 36 as makeState computes it (the scene's rest length, or the centre distance in T).
   restLength0_.resize(scene_.bonds.size());
   for (std::size_t k = 0; k < scene_.bonds.size(); ++k) {
@@ -38,9 +46,11 @@ CoupledTransport<T>::CoupledTransport(const RunConfig& cfg, Simulation<T>& sim, 
   }
   core_ = coreParticle(st_);
   pass_ = (opt.transport ? opt.transport : &makeCpuTransport)(st_, scene_);
-  if (!cp) st_.lastLimit = limit_.dt;
-  brokenAtSurface_ = sim.breakEvents().size();
-  timeAtSurface_ = st_.time;
+  if (!cp) {
+    st_.lastLimit = limit_.dt;
+    st_.surfaceBroken = sim.breakEvents().size();
+    st_.surfaceTime = st_.time;
+  }
 }
 
 template <class T>
@@ -61,8 +71,8 @@ void CoupledTransport<T>::afterStep(Simulation<T>& sim) {
   }
   if (scene_.thermal.shrinkage) shrinkMechanics(sim);
   const ThermalSettings& t = scene_.thermal;
-  if (areas_ && ((t.surfaceUpdateBrokenBonds && sim.breakEvents().size() - brokenAtSurface_ >= t.surfaceUpdateBrokenBonds) ||
-                 (t.surfaceUpdateInterval > 0 && st_.time - timeAtSurface_ >= t.surfaceUpdateInterval * (1 - 1e-12))))
+  if (areas_ && ((t.surfaceUpdateBrokenBonds && sim.breakEvents().size() - st_.surfaceBroken >= t.surfaceUpdateBrokenBonds) ||
+                 (t.surfaceUpdateInterval > 0 && st_.time - st_.surfaceTime >= t.surfaceUpdateInterval * (1 - 1e-12))))
     updateSurface(sim);
 }
 
@@ -89,12 +99,12 @@ void CoupledTransport<T>::updateSurface(Simulation<T>& sim) {
   for (std::size_t k = 0; k < st_.size(); ++k) {
     st_.externalArea[k] = a[k];
     // Shrinkage scales areas by (r/r0)^2 from here on: re-base so that it continues from a.
-    const double f = st_.radius0[k] / st_.radius[k];
+    const double f = st_.radius[k] > 0 ? st_.radius0[k] / st_.radius[k] : 1.0;
     st_.area0[k] = a[k] * f * f;
   }
   pass_->stateChanged();
-  brokenAtSurface_ = sim.breakEvents().size();
-  timeAtSurface_ = st_.time;
+  st_.surfaceBroken = sim.breakEvents().size();
+  st_.surfaceTime = st_.time;
   ++surfaceUpdates_;
   surfaceSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -121,7 +131,8 @@ template <class T>
 bool CoupledTransport<T>::conversionDone(double fraction) {
   pass_->syncToHost();
   const TransportTotals t = transportTotals(st_);
-  return t.moisture <= 0 && t.biomass < fraction * t.biomass0;
+  const bool drying = scene_.thermal.chemistry && scene_.thermal.laws.drying.enabled;
+  return (t.moisture <= 0 || !drying) && t.biomass < fraction * t.biomass0;
 }
 
 template class CoupledTransport<double>;

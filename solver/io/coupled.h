@@ -56,8 +56,6 @@ private:
   std::unique_ptr<ExternalAreaProvider> areas_;
   std::vector<double> restLength0_;
   std::size_t core_ = 0;
-  std::uint64_t brokenAtSurface_ = 0;
-  double timeAtSurface_ = 0;
   std::uint64_t surfaceUpdates_ = 0;
   double surfaceSeconds_ = 0;
   TransportSnapshotFields fields_;

@@ -498,6 +498,8 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
     scalarAttr<double>(tg, "evaporated", t->evaporated);
     scalarAttr<double>(tg, "volatiles", t->volatiles);
     scalarAttr<double>(tg, "last_limit", t->lastLimit);
+    scalarAttr<std::uint64_t>(tg, "surface_broken", t->surfaceBroken);
+    scalarAttr<double>(tg, "surface_time", t->surfaceTime);
     put(tg, "temperature", t->temperature, "K", true);
     put(tg, "moisture_mass", t->moisture, "kg", true);
     put(tg, "biomass_mass", t->biomass, "kg", true);
@@ -626,6 +628,8 @@ Checkpoint readCheckpoint(const std::string& path) {
     t.evaporated = r.attr<double>(T, "evaporated");
     t.volatiles = r.attr<double>(T, "volatiles");
     t.lastLimit = r.attr<double>(T, "last_limit");
+    t.surfaceBroken = r.attr<std::uint64_t>(T, "surface_broken");
+    t.surfaceTime = r.attr<double>(T, "surface_time");
     t.temperature = r.read<double>(T + "/temperature", 0, n);
     t.moisture = r.read<double>(T + "/moisture_mass", 0, n);
     t.biomass = r.read<double>(T + "/biomass_mass", 0, n);

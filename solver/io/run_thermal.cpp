@@ -20,10 +20,12 @@ using runutil::due;
 using runutil::fmt;
 using runutil::writeText;
 
-std::string stopReason(const StopCriteria& s, const TransportState& st, double dt, const TransportTotals& tot) {
+std::string stopReason(const StopCriteria& s, const TransportState& st, double dt, const TransportTotals& tot,
+                       bool drying) {
   if (s.endTime > 0 && s.endTime - st.time <= 1e-9 * dt) return "end_time";
   if (s.maxSteps && st.step >= s.maxSteps) return "max_steps";
-  if (s.biomassFractionBelow > 0 && tot.moisture <= 0 && tot.biomass < s.biomassFractionBelow * tot.biomass0)
+  // Without drying the moisture stays: only the biomass counts.
+  if (s.biomassFractionBelow > 0 && (tot.moisture <= 0 || !drying) && tot.biomass < s.biomassFractionBelow * tot.biomass0)
     return "biomass_fraction_below";
   return "";
 }
@@ -94,10 +96,16 @@ void restoreTransport(TransportState& st, const TransportState& saved, const std
   st.time = saved.time;
   st.step = saved.step;
   st.lastLimit = saved.lastLimit;
+  st.surfaceBroken = saved.surfaceBroken;
+  st.surfaceTime = saved.surfaceTime;
 }
 
 double transportTimestep(const RunConfig& cfg, const TransportLimit& limit) {
   const ThermalSettings& t = cfg.scene.thermal;
+  const bool noLimit = !(limit.dt < 1e299);  // no bond and no external area (or h = 0)
+  if (t.dt <= 0 && noLimit)
+    throw InputError(cfg.sceneFile + ": thermal.dt_fraction_of_limit: the scene has no bond and no external area to "
+                     "estimate a transport limit from; expected thermal.dt (s)");
   const double dt = t.dt > 0 ? t.dt : t.dtFractionOfLimit * limit.dt;
   if (!(dt > 0) || !std::isfinite(dt))
     throw InputError(cfg.sceneFile + ": thermal.dt_fraction_of_limit: the scene has no bond and no external area to "
@@ -195,8 +203,9 @@ RunSummary runTransport(const RunOptions& opt, const RunConfig& cfg, std::option
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   auto lastCheckpoint = t0;
+  const bool drying = scene.thermal.chemistry && scene.thermal.laws.drying.enabled;
   TransportTotals totals = transportTotals(st);
-  std::string reason = stopReason(cfg.stop, st, dt, totals);
+  std::string reason = stopReason(cfg.stop, st, dt, totals, drying);
   while (reason.empty()) {
     const double tPrev = st.time;
     const double lastLimit = st.lastLimit = pass->step(dt);
@@ -218,7 +227,7 @@ RunSummary runTransport(const RunOptions& opt, const RunConfig& cfg, std::option
       pass->syncToHost();
       totals = transportTotals(st);
     }
-    reason = Progress::cancelled() ? "interrupted" : stopReason(cfg.stop, st, dt, totals);
+    reason = Progress::cancelled() ? "interrupted" : stopReason(cfg.stop, st, dt, totals, drying);
     if (!reason.empty() && !(recordDue || everyStep)) {
       pass->syncToHost();
       totals = transportTotals(st);

@@ -259,10 +259,13 @@ void readConversion(Reader& top, RunConfig& c) {
   L.external.emissivitySurface = r.number("surface_emissivity", L.external.emissivitySurface, Range{0, 1, true, false});
   const double ep = r.number("particle_emissivity", 0.9, Range{0, 1, true, true});
   const double backScatter = r.number("back_scatter", 0.667, kPositive);
-  if (const toml::node* n = r.get("bed_emissivity")) {
-    if (n->is_string() && *n->value<std::string>() == "eq32") L.external.emissivityBed = bulkEmissivity(ep, backScatter);
-    else L.external.emissivityBed = r.numberOf("bed_emissivity", *n, Range{0, 1, true, false});
-  }
+  const toml::node* eb = r.get("bed_emissivity");
+  const bool eq32 = eb && eb->is_string() && *eb->value<std::string>() == "eq32";
+  if (eq32) L.external.emissivityBed = bulkEmissivity(ep, backScatter);
+  else if (eb) L.external.emissivityBed = r.numberOf("bed_emissivity", *eb, Range{0, 1, true, false});
+  if (!eq32 && (r.has("particle_emissivity") || r.has("back_scatter")))
+    r.failText(r.has("particle_emissivity") ? "particle_emissivity" : "back_scatter",
+               "used only with bed_emissivity = \"eq32\" (Eq. 32); expected that or neither key");
   if (const toml::node* n = r.get("heat_capacity")) {
     if (n->is_string() && *n->value<std::string>() == "table1") L.species.heatCapacity = HeatCapacityLaw::Table1;
     else if (n->is_string()) r.fail("heat_capacity", *n, "'table1' or a constant c in J/(kg K) > 0");
@@ -284,7 +287,7 @@ void readConversion(Reader& top, RunConfig& c) {
   t.surfaceVoxelSize = r.number("surface_voxel_size", t.surfaceVoxelSize, kPositive);
   t.surfaceProbeDiameter = r.number("surface_probe_diameter", t.surfaceProbeDiameter, kPositive);
   if ((t.surfaceUpdateBrokenBonds || t.surfaceUpdateInterval > 0) && !t.mechanics)
-    r.failText("surface_update_broken_bonds", "surface updates need physics.mechanics = true (without mechanics "
+    r.failText(t.surfaceUpdateBrokenBonds ? "surface_update_broken_bonds" : "surface_update_interval", "surface updates need physics.mechanics = true (without mechanics "
                                               "nothing breaks and the pellet keeps its shape)");
   r.finish({"dt", "dt_fraction_of_limit", "allow_above_limit", "initial_temperature", "moisture_fraction",
             "bed_temperature", "convection", "radiation", "surface_emissivity", "particle_emissivity", "back_scatter",

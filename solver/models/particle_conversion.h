@@ -49,6 +49,12 @@ PBPM_HD ParticleThermo conversionStep(const ConversionLaws& L, const ParticleThe
   PyrolysisStep r{0.0, 0.0, 0.0};
   if (L.chemistry) r = pyrolysisStep(L.pyrolysis, s.biomass, T, dt);
   const double C = particleHeatCapacity(L.species, s.moisture, s.biomass, s.charMass, T);
+  if (!(C > 0)) {  // nothing left to hold heat (only with a zero char yield): no heat enters it
+    f = ConversionFlows{};
+    f.reaction = L.pyrolysis.heat * r.biomassConsumed;
+    f.volatiles = r.volatiles;
+    return {T, s.moisture, s.biomass - r.biomassConsumed, s.charMass + r.charFormed};
+  }
   const double qIn = externalHeat(L.external, area, T) * dt, qCond = Qint * dt;
   const double reaction = L.pyrolysis.heat * r.biomassConsumed;
   const DryingStep d = dryingStep(L.drying, s.moisture, C, T + (qIn + qCond - reaction) / C);

@@ -2,6 +2,7 @@
 // surface re-detection: areas of known bodies, and a coupled run that re-detects them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include "common/error.h"
 #include "coupling/imaging_area_provider.h"
 #include "scratch_dir.h"
+#include "solver/io/results_h5.h"
 #include "solver/io/run.h"
 
 namespace pbpm {
@@ -94,6 +96,27 @@ coefficient = 0.3
   std::printf("%llu surface updates in %.3f s wall\n", static_cast<unsigned long long>(s.surfaceUpdates), s.surfaceSeconds);
   EXPECT_GE(s.surfaceUpdates, 3u);
   EXPECT_LE(s.surfaceUpdates, 4u);
+  // Interrupted after 700 steps and continued: the same surface updates at the same steps, so the
+  // same state bit for bit (the triggers' counters travel in the checkpoint).
+  std::ofstream(dir / "half.toml") << scene << "[stop]\nmax_steps = 700\n";
+  RunOptions h = o;
+  h.scene = (dir / "half.toml").string();
+  h.out = (dir / "half.h5").string();
+  runScene(h);
+  RunOptions c = o;
+  c.out = (dir / "cont.h5").string();
+  c.restart = h.out;
+  const RunSummary cs = runScene(c);
+  EXPECT_EQ(cs.totalSteps, s.totalSteps);
+  const Checkpoint a = readCheckpoint(o.out), b = readCheckpoint(c.out);
+  ASSERT_TRUE(a.transport && b.transport);
+  EXPECT_EQ(a.transport->externalArea, b.transport->externalArea);
+  EXPECT_EQ(a.transport->temperature, b.transport->temperature);
+  EXPECT_EQ(a.transport->surfaceTime, b.transport->surfaceTime);
+  EXPECT_TRUE(a.state.particles.position.size() == b.state.particles.position.size() &&
+              std::equal(a.state.particles.position.begin(), a.state.particles.position.end(),
+                         b.state.particles.position.begin(),
+                         [](const Vec3d& x, const Vec3d& y) { return x.x == y.x && x.y == y.y && x.z == y.z; }));
   // Without the provider the same scene is refused (exit 2 in bpm-run).
   o.areaProvider = nullptr;
   EXPECT_THROW(runScene(o), InputError);
