@@ -337,6 +337,10 @@ void readTime(Reader& top, RunConfig& c) {
   ts.contactImpactVelocity = r.number("contact_impact_velocity", ts.contactImpactVelocity, kNonNegative);
   ts.contactCoordination = static_cast<int>(r.count("contact_coordination", ts.contactCoordination, 1));
   ts.massScaling = r.number("mass_scaling", ts.massScaling, Range{1, kInf, false, false});
+  if (!c.scene.thermal.mechanics)  // a transport-only scene has no mechanical step to set
+    for (const char* k : {"dt", "dt_fraction_of_critical", "mass_scaling"})
+      if (r.has(k)) r.failText(k, "physics.mechanics is false: the transport step is thermal.dt or "
+                                  "thermal.dt_fraction_of_limit; expected no " + std::string(k) + " in [time]");
   r.finish({"dt", "dt_fraction_of_critical", "allow_above_critical", "end_time", "contact_overlap_ratio",
             "contact_impact_velocity", "contact_coordination", "mass_scaling"});
 }

@@ -95,8 +95,8 @@ std::string resolvedSceneToml(const RunConfig& c) {
   o << "allow_above_critical = " << boolText(s.timestep.allowAboveCritical) << "\nend_time = " << num(c.stop.endTime)
     << "\ncontact_overlap_ratio = " << num(s.timestep.contactOverlapRatio)
     << "\ncontact_impact_velocity = " << num(s.timestep.contactImpactVelocity)
-    << "\ncontact_coordination = " << s.timestep.contactCoordination
-    << "\nmass_scaling = " << num(s.timestep.massScaling) << "\n";
+    << "\ncontact_coordination = " << s.timestep.contactCoordination << "\n";
+  if (t.mechanics) o << "mass_scaling = " << num(s.timestep.massScaling) << "\n";
   o << "\n[stop]\nmax_steps = " << c.stop.maxSteps << "\nbroken_bond_fraction = " << num(c.stop.brokenBondFraction)
     << "\nkinetic_energy_below = " << num(c.stop.kineticEnergyBelow)
     << "\nkinetic_energy_after = " << num(c.stop.kineticEnergyAfter)

@@ -167,6 +167,10 @@ TEST(SceneToml, BadInputNamesFileKeyAndExpectation) {
        {"thermal.external_area", "sphere"}},
       {"unknown thermal key", kBase + "[physics]\nthermal = true\n[thermal]\ndt = 0.01\nbed_temperature = 1173\nh = 550\n",
        {"thermal.h", "convection"}},
+      {"mechanical dt without mechanics",
+       "format_version = 1\n[physics]\nmechanics = false\nthermal = true\n[time]\ndt = 1e-7\nend_time = 1.0\n"
+       "[[particle]]\nposition = [0.0, 0.0, 0.0]\nradius = 1e-4\n[thermal]\ndt = 0.01\nbed_temperature = 1173\n",
+       {"time.dt", "physics.mechanics is false", "thermal.dt"}},
       {"chemistry table off", kBase + "[chemistry]\ndrying_heat = 1\n", {"[chemistry]", "physics.chemistry is false"}},
       {"syntax", kBase + "[time\n", {"s.toml", "TOML", "line"}},
       {"wall behind", kBase + "[[wall]]\npoint = [0, 0, 1]\nnormal = [0, 0, 1]\n", {"s.toml", "wall[0].point", "behind"}},
