@@ -1,5 +1,6 @@
 #include "solver/io/coupled.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -43,6 +44,14 @@ CoupledTransport<T>::CoupledTransport(const RunConfig& cfg, Simulation<T>& sim, 
     if (!cp->transport)
       throw InputError("--restart '" + opt.restart + "': its checkpoint has no transport state (a run without thermal)");
     restoreTransport(st_, *cp->transport, "--restart '" + opt.restart + "'");
+  }
+  if (t.externalAreaTotal > 0) {
+    // The scale that makeTransportState applied to the initial areas; re-detected ones get it too.
+    double given = 0;
+    for (const ParticleSpec& p : scene_.particles)
+      given += t.areaSource == AreaSource::Sphere ? 4.0 * 3.14159265358979323846 * p.radius * p.radius
+                                                  : std::max(p.externalArea, 0.0);
+    if (given > 0) areaScale_ = t.externalAreaTotal / given;
   }
   core_ = coreParticle(st_);
   pass_ = (opt.transport ? opt.transport : &makeCpuTransport)(st_, scene_);
@@ -97,10 +106,10 @@ void CoupledTransport<T>::updateSurface(Simulation<T>& sim) {
   AreaQuery q{&st_.position, &st_.radius, &st_.pair, &st_.bondRadius, &st_.bondIntact};
   const std::vector<double> a = areas_->areas(q);
   for (std::size_t k = 0; k < st_.size(); ++k) {
-    st_.externalArea[k] = a[k];
+    st_.externalArea[k] = a[k] * areaScale_;
     // Shrinkage scales areas by (r/r0)^2 from here on: re-base so that it continues from a.
     const double f = st_.radius[k] > 0 ? st_.radius0[k] / st_.radius[k] : 1.0;
-    st_.area0[k] = a[k] * f * f;
+    st_.area0[k] = st_.externalArea[k] * f * f;
   }
   pass_->stateChanged();
   st_.surfaceBroken = sim.breakEvents().size();

@@ -220,6 +220,8 @@ void readSwitches(Reader& top, RunConfig& c) {
     t.thermal = r.boolean("thermal", t.thermal);
     t.chemistry = r.boolean("chemistry", t.chemistry);
     t.laws.drying.enabled = r.boolean("drying", t.laws.drying.enabled);
+    if (r.has("drying") && !r.has("chemistry"))
+      r.failText("drying", "drying is part of the chemistry: expected chemistry = true with it");
     t.shrinkage = r.boolean("shrinkage", t.shrinkage);
     if (!t.mechanics && !t.thermal) r.failText("mechanics", "mechanics and thermal are both off; expected at least one on");
     if (t.chemistry && !t.thermal) r.failText("chemistry", "chemistry needs thermal = true (the kinetics follow T)");
@@ -275,6 +277,9 @@ void readConversion(Reader& top, RunConfig& c) {
     }
   }
   L.species.moistureHeatCapacity = r.number("moisture_heat_capacity", L.species.moistureHeatCapacity, kPositive);
+  if (L.species.heatCapacity == HeatCapacityLaw::Constant && r.has("moisture_heat_capacity"))
+    r.failText("moisture_heat_capacity", "a constant heat_capacity applies to every species; expected no "
+                                         "moisture_heat_capacity with it (or heat_capacity = \"table1\")");
   L.species.biomassConductivity = r.number("biomass_conductivity", L.species.biomassConductivity, kNonNegative);
   L.species.charConductivity = r.number("char_conductivity", L.species.charConductivity, kNonNegative);
   const std::string area = r.string("external_area", "structure");

@@ -68,7 +68,9 @@ std::string resolvedSceneToml(const RunConfig& c) {
       << "\nbed_emissivity = " << num(L.external.emissivityBed)
       << "\nsurface_emissivity = " << num(L.external.emissivitySurface) << "\nheat_capacity = "
       << (L.species.heatCapacity == HeatCapacityLaw::Table1 ? std::string("\"table1\"") : num(L.species.constantHeatCapacity))
-      << "\nmoisture_heat_capacity = " << num(L.species.moistureHeatCapacity)
+      << (L.species.heatCapacity == HeatCapacityLaw::Table1
+              ? "\nmoisture_heat_capacity = " + num(L.species.moistureHeatCapacity)
+              : std::string())
       << "\nbiomass_conductivity = " << num(L.species.biomassConductivity)
       << "\nchar_conductivity = " << num(L.species.charConductivity) << "\nexternal_area = "
       << (t.areaSource == AreaSource::Sphere ? "\"sphere\"" : "\"structure\"")
