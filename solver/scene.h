@@ -178,4 +178,11 @@ inline constexpr int kMaxWalls = 16;
 // Throws InputError for the first invalid field.
 void validateScene(const Scene& scene);
 
+// A particle's physical mass: its own, or its material's density x 4/3 pi r^3 (kg). The mechanics
+// multiplies it by timestep.massScaling; the transport uses it as it is.
+inline double particleMass(const Scene& scene, const ParticleSpec& q) {
+  if (q.mass > 0) return q.mass;
+  return scene.particleMaterials[q.material].density * 4.0 / 3.0 * 3.14159265358979323846 * q.radius * q.radius * q.radius;
+}
+
 }  // namespace pbpm

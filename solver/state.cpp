@@ -21,9 +21,7 @@ State<T> makeState(const Scene& scene) {
   p.flags.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const ParticleSpec& q = scene.particles[k];
-    const double volume = 4.0 / 3.0 * 3.14159265358979323846 * q.radius * q.radius * q.radius;
-    const double mass =
-        (q.mass > 0 ? q.mass : scene.particleMaterials[q.material].density * volume) * scene.timestep.massScaling;
+    const double mass = particleMass(scene, q) * scene.timestep.massScaling;
     p.position[k] = vec3Cast<T>(q.position);
     p.velocity[k] = vec3Cast<T>(q.velocity);
     p.angularVelocity[k] = vec3Cast<T>(q.angularVelocity);
@@ -46,12 +44,9 @@ State<T> makeState(const Scene& scene) {
   b.status.assign(m, 0);
   for (std::size_t k = 0; k < m; ++k) {
     const BondSpec& q = scene.bonds[k];
-    // In the solver's precision and with the bond law's own expression, so that a bond created
-    // force-free is exactly force-free in float too.
-    const T length = norm(p.position[q.j] - p.position[q.i]);
     b.pair[k] = {q.i, q.j};
     b.radius[k] = T(q.radius);
-    b.restLength[k] = q.restLength > 0 ? T(q.restLength) : length;
+    b.restLength[k] = initialRestLength<T>(scene, q);
     b.material[k] = q.material;
   }
 

@@ -86,6 +86,15 @@ struct State {
   std::uint64_t step = 0;
 };
 
+// l_b0 of a bond: the scene's rest length, or the centre distance at creation in the solver's
+// precision and with the bond law's own expression, so that a bond created force-free is exactly
+// force-free in float too.
+template <class T>
+T initialRestLength(const Scene& scene, const BondSpec& q) {
+  const T length = norm(vec3Cast<T>(scene.particles[q.j].position) - vec3Cast<T>(scene.particles[q.i].position));
+  return q.restLength > 0 ? T(q.restLength) : length;
+}
+
 // The initial state of a validated scene: masses and inertias from the materials, bonds force-free
 // (rest length = centre distance unless given), all histories zero.
 template <class T>

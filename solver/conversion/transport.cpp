@@ -44,8 +44,7 @@ TransportState makeTransportState(const Scene& scene) {
   s.position.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     const ParticleSpec& q = scene.particles[k];
-    const double volume = 4.0 / 3.0 * kPi * q.radius * q.radius * q.radius;
-    const double mass = q.mass > 0 ? q.mass : scene.particleMaterials[q.material].density * volume;
+    const double mass = particleMass(scene, q);
     s.mass0[k] = mass;
     s.moisture0[k] = s.moisture[k] = t.moistureFraction * mass;
     s.biomass0[k] = s.biomass[k] = mass - s.moisture[k];
@@ -60,7 +59,8 @@ TransportState makeTransportState(const Scene& scene) {
     for (double a : s.area0) sum += a;
     if (!(sum > 0))
       throw InputError("scene: thermal.external_area_total is set but no particle has an external area to scale");
-    for (std::size_t k = 0; k < n; ++k) s.area0[k] = s.externalArea[k] = s.area0[k] * (t.externalAreaTotal / sum);
+    s.areaScale = t.externalAreaTotal / sum;
+    for (std::size_t k = 0; k < n; ++k) s.area0[k] = s.externalArea[k] = s.area0[k] * s.areaScale;
   }
   s.pair.resize(m);
   s.bondRadius0.resize(m);
@@ -247,8 +247,7 @@ double TransportPass::step(double dt) {
     ConversionFlows f;
     const ParticleThermo out =
         conversionStep(laws_, {T, s.moisture[k], s.biomass[k], s.charMass[k]}, s.externalArea[k], q, dt, f);
-    const double C = particleHeatCapacity(laws_.species, s.moisture[k], s.biomass[k], s.charMass[k], T);
-    acc.limit = std::min(acc.limit, transportStepLimit(C, g, s.externalArea[k], externalHtc(laws_.external, T)));
+    acc.limit = std::min(acc.limit, transportStepLimit(f.heatCapacity, g, s.externalArea[k], f.htc));
     nextT_[k] = out.temperature;
     s.moisture[k] = out.moisture;
     s.biomass[k] = out.biomass;

@@ -31,6 +31,7 @@ struct TransportState {
   std::vector<double> externalArea;                 // m^2, current (A_ext of Eq. 17)
   std::vector<double> mass0, moisture0, biomass0;   // kg at t = 0 (Eq. 33's basis)
   std::vector<double> radius0, area0;               // m, m^2 at t = 0 (or at the last area update)
+  double areaScale = 1;                             // thermal.external_area_total / the given areas' sum (1 without it)
   std::vector<Vec3d> position;                      // m: centres (updated by the mechanics when it runs)
   // bonds
   std::vector<ParticlePair> pair;

@@ -121,8 +121,7 @@ __global__ void __launch_bounds__(kThreads)
     const double area = p.externalArea[k];
     ConversionFlows f;
     const ParticleThermo out = conversionStep(laws, {T, moisture, biomass, charMass}, area, q, dt, f);
-    const double C = particleHeatCapacity(laws.species, moisture, biomass, charMass, T);
-    v[kLimit] = minOf(kNoLimit, transportStepLimit(C, g, area, externalHtc(laws.external, T)));
+    v[kLimit] = minOf(kNoLimit, transportStepLimit(f.heatCapacity, g, area, f.htc));
     p.nextTemperature[k] = out.temperature;
     p.moisture[k] = out.moisture;
     p.biomass[k] = out.biomass;

@@ -1,6 +1,5 @@
 #include "solver/io/coupled.h"
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -27,13 +26,9 @@ CoupledTransport<T>::CoupledTransport(const RunConfig& cfg, Simulation<T>& sim, 
       << " (a transport step is at least one mechanical step); use a smaller time.dt or mass scaling";
     throw InputError(o.str());
   }
-  // l_b0 of Eq. 36 as makeState computes it (the scene's rest length, or the centre distance in T).
+  // l_b0 of Eq. 36, as makeState set it.
   restLength0_.resize(scene_.bonds.size());
-  for (std::size_t k = 0; k < scene_.bonds.size(); ++k) {
-    const BondSpec& q = scene_.bonds[k];
-    const T length = norm(vec3Cast<T>(scene_.particles[q.j].position) - vec3Cast<T>(scene_.particles[q.i].position));
-    restLength0_[k] = double(q.restLength > 0 ? T(q.restLength) : length);
-  }
+  for (std::size_t k = 0; k < scene_.bonds.size(); ++k) restLength0_[k] = double(initialRestLength<T>(scene_, scene_.bonds[k]));
   if (t.surfaceUpdateBrokenBonds || t.surfaceUpdateInterval > 0) {
     if (!opt.areaProvider)
       throw InputError(cfg.sceneFile + ": thermal.surface_update_* needs the imaging surface detection, which this "
@@ -44,14 +39,6 @@ CoupledTransport<T>::CoupledTransport(const RunConfig& cfg, Simulation<T>& sim, 
     if (!cp->transport)
       throw InputError("--restart '" + opt.restart + "': its checkpoint has no transport state (a run without thermal)");
     restoreTransport(st_, *cp->transport, "--restart '" + opt.restart + "'");
-  }
-  if (t.externalAreaTotal > 0) {
-    // The scale that makeTransportState applied to the initial areas; re-detected ones get it too.
-    double given = 0;
-    for (const ParticleSpec& p : scene_.particles)
-      given += t.areaSource == AreaSource::Sphere ? 4.0 * 3.14159265358979323846 * p.radius * p.radius
-                                                  : std::max(p.externalArea, 0.0);
-    if (given > 0) areaScale_ = t.externalAreaTotal / given;
   }
   core_ = coreParticle(st_);
   pass_ = (opt.transport ? opt.transport : &makeCpuTransport)(st_, scene_);
@@ -106,7 +93,7 @@ void CoupledTransport<T>::updateSurface(Simulation<T>& sim) {
   AreaQuery q{&st_.position, &st_.radius, &st_.pair, &st_.bondRadius, &st_.bondIntact};
   const std::vector<double> a = areas_->areas(q);
   for (std::size_t k = 0; k < st_.size(); ++k) {
-    st_.externalArea[k] = a[k] * areaScale_;
+    st_.externalArea[k] = a[k] * st_.areaScale;
     // Shrinkage scales areas by (r/r0)^2 from here on: re-base so that it continues from a.
     const double f = st_.radius[k] > 0 ? st_.radius0[k] / st_.radius[k] : 1.0;
     st_.area0[k] = st_.externalArea[k] * f * f;

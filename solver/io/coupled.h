@@ -56,7 +56,6 @@ private:
   std::unique_ptr<ExternalAreaProvider> areas_;
   std::vector<double> restLength0_;
   std::size_t core_ = 0;
-  double areaScale_ = 1.0;  // thermal.external_area_total / the initial areas' sum (1 without it)
   std::uint64_t surfaceUpdates_ = 0;
   double surfaceSeconds_ = 0;
   TransportSnapshotFields fields_;

@@ -41,6 +41,8 @@ struct ConversionFlows {
   double latent = 0;     // J, Delta h_dry x evaporated
   double reaction = 0;   // J, Delta h_devol x biomass consumed
   double evaporated = 0, volatiles = 0;  // kg that left the particle
+  double heatCapacity = 0;  // J/K, the C of the step (T^n, masses at its start): for transportStepLimit
+  double htc = 0;           // W/(m^2 K), h_conv + h_rad(T^n) of the step
 };
 
 PBPM_HD ParticleThermo conversionStep(const ConversionLaws& L, const ParticleThermo& s, double area, double Qint,
@@ -49,13 +51,17 @@ PBPM_HD ParticleThermo conversionStep(const ConversionLaws& L, const ParticleThe
   PyrolysisStep r{0.0, 0.0, 0.0};
   if (L.chemistry) r = pyrolysisStep(L.pyrolysis, s.biomass, T, dt);
   const double C = particleHeatCapacity(L.species, s.moisture, s.biomass, s.charMass, T);
+  const double htc = externalHtc(L.external, T);
   if (!(C > 0)) {  // nothing left to hold heat (only with a zero char yield): no heat enters it
     f = ConversionFlows{};
+    f.heatCapacity = C;
+    f.htc = htc;
     f.reaction = L.pyrolysis.heat * r.biomassConsumed;
     f.volatiles = r.volatiles;
     return {T, s.moisture, s.biomass - r.biomassConsumed, s.charMass + r.charFormed};
   }
-  const double qIn = externalHeat(L.external, area, T) * dt, qCond = Qint * dt;
+  // Eq. 17 as externalHeat() writes it, with the coefficient computed once (the limit needs it too).
+  const double qIn = area * htc * (L.external.bedTemperature - T) * dt, qCond = Qint * dt;
   const double reaction = L.pyrolysis.heat * r.biomassConsumed;
   const DryingStep d = dryingStep(L.drying, s.moisture, C, T + (qIn + qCond - reaction) / C);
   f.heatIn = qIn;
@@ -65,6 +71,8 @@ PBPM_HD ParticleThermo conversionStep(const ConversionLaws& L, const ParticleThe
   f.reaction = reaction;
   f.evaporated = d.evaporated;
   f.volatiles = r.volatiles;
+  f.heatCapacity = C;
+  f.htc = htc;
   return {d.temperature, s.moisture - d.evaporated, s.biomass - r.biomassConsumed, s.charMass + r.charFormed};
 }
 
