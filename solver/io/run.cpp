@@ -30,7 +30,8 @@ namespace fs = std::filesystem;
 
 using runutil::due;
 using runutil::fmt;
-using runutil::writeText;
+using runutil::commitResults;
+using runutil::continueOutputs;
 
 template <class T>
 std::string stopReason(const RunConfig& c, const Simulation<T>& sim, CoupledTransport<T>* coupled) {
@@ -200,19 +201,8 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   const bool elastic = cfg.output.elasticEnergy;
   const OutputSettings& out = cfg.output;
   if (cp) {
-    // The earlier run wrote a record and a snapshot where it stopped; off the schedule, they are
-    // left out of the continued series, so that it is the uninterrupted run's.
-    const double dt = sim.dt();
-    const auto scheduled = [dt](std::uint64_t every, double everyTime, std::uint64_t step, double t) {
-      return step == 0 || due(every, everyTime, step, t, t - dt);
-    };
-    if (history.rows() > 1 && history.column("step").back() == double(sim.stepCount()) &&
-        !scheduled(out.historyEverySteps, out.historyEveryTime, sim.stepCount(), sim.time()))
-      history.truncate(history.rows() - 1);
-    writer->copySnapshots(
-        opt.restart, sim.stepCount(),
-        [&](std::uint64_t step, double t) { return scheduled(out.snapshotEverySteps, out.snapshotEveryTime, step, t); },
-        ct ? TransportSnapshotFields::names() : std::vector<std::string>{});
+    continueOutputs(out, sim.dt(), sim.stepCount(), sim.time(), history, *writer, opt.restart,
+                    ct ? TransportSnapshotFields::names() : std::vector<std::string>{});
   } else {
     record(history, sim, elastic, ct);
     writer->snapshot(inDouble(sim.state(), buffer), fields());
@@ -265,11 +255,7 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   const std::vector<SnapshotInfo> snaps = writer->snapshots();
   writer.reset();
 
-  const fs::path xdmf = outPath.parent_path() / (outPath.stem().string() + ".xdmf");
-  const fs::path csv = outPath.parent_path() / (outPath.stem().string() + ".history.csv");
-  writeText(xdmf, resultsXdmf(snaps, sim.state().particles.size(), sim.state().bonds.size(), outPath.filename().string()));
-  writeText(csv, historyCsv(history));
-  h5.commit();
+  commitResults(h5, outPath, snaps, sim.state().particles.size(), sim.state().bonds.size(), history);
 
   sum.steps = sim.stepCount() - step0;
   sum.totalSteps = sim.stepCount();

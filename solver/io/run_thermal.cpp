@@ -18,7 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 using runutil::due;
 using runutil::fmt;
-using runutil::writeText;
+using runutil::commitResults;
+using runutil::continueOutputs;
 
 std::string stopReason(const StopCriteria& s, const TransportState& st, double dt, const TransportTotals& tot,
                        bool drying) {
@@ -171,16 +172,7 @@ RunSummary runTransport(const RunOptions& opt, const RunConfig& cfg, std::option
     writer->checkpoint(mech, RunLog{}, history, &st);
   };
   if (cp) {
-    const auto scheduled = [dt](std::uint64_t every, double everyTime, std::uint64_t step, double t) {
-      return step == 0 || due(every, everyTime, step, t, t - dt);
-    };
-    if (history.rows() > 1 && history.column("step").back() == double(st.step) &&
-        !scheduled(out.historyEverySteps, out.historyEveryTime, st.step, st.time))
-      history.truncate(history.rows() - 1);
-    writer->copySnapshots(
-        opt.restart, st.step,
-        [&](std::uint64_t step, double t) { return scheduled(out.snapshotEverySteps, out.snapshotEveryTime, step, t); },
-        TransportSnapshotFields::names());
+    continueOutputs(out, dt, st.step, st.time, history, *writer, opt.restart, TransportSnapshotFields::names());
   } else {
     record(history, st, transportTotals(st), core, st.lastLimit);
     snapshot();
@@ -249,11 +241,7 @@ RunSummary runTransport(const RunOptions& opt, const RunConfig& cfg, std::option
   writer->finish(reason != "interrupted", reason);
   const std::vector<SnapshotInfo> snaps = writer->snapshots();
   writer.reset();
-  const fs::path xdmf = outPath.parent_path() / (outPath.stem().string() + ".xdmf");
-  const fs::path csv = outPath.parent_path() / (outPath.stem().string() + ".history.csv");
-  writeText(xdmf, resultsXdmf(snaps, st.size(), st.bonds(), outPath.filename().string()));
-  writeText(csv, historyCsv(history));
-  h5.commit();
+  commitResults(h5, outPath, snaps, st.size(), st.bonds(), history);
 
   sum.steps = st.step - step0;
   sum.totalSteps = st.step;
