@@ -66,10 +66,11 @@ add_subdirectory(structure)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/solver/CMakeLists.txt)
   add_subdirectory(solver)
 endif()
-if(PELLETBPM_IMAGING)
-  add_subdirectory(imaging)
-  add_subdirectory(coupling)
-endif()
+# imaging/: its core (volumes, bit masks, morphology, surface, voxelization) needs neither OpenVDB
+# nor ITK and is always built, so that bpm-run re-detects surfaces on the GPU machine too; the CT
+# readers and the .vdb files only with PELLETBPM_IMAGING.
+add_subdirectory(imaging)
+add_subdirectory(coupling)
 # apps/: ct2bpm needs imaging; bpm-run only the solver (it builds on the GPU machine too)
 add_subdirectory(apps)
 if(PELLETBPM_TESTS)

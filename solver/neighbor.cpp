@@ -38,13 +38,20 @@ void exclusiveScan(const std::vector<std::uint32_t>& counts, std::vector<std::ui
 template <class T>
 template <class F>
 void NeighbourList<T>::forEachCandidate(std::size_t p, const Vec3<T>* x, F&& f) const {
-  const std::int64_t c = cellOf_[p];
-  const std::int64_t cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
+  std::int64_t c[3];
+  cellCoords(x[p], lo_, cellSize_, cell_, dims_, hashed_, c);
+  const std::int64_t cx = c[0], cy = c[1], cz = c[2];
   const T rp = radius_[p];
+  std::uint64_t seen[27];
+  int nSeen = 0;
   for (std::int64_t iz = std::max<std::int64_t>(cz - 1, 0); iz <= std::min(cz + 1, dims_[2] - 1); ++iz)
     for (std::int64_t iy = std::max<std::int64_t>(cy - 1, 0); iy <= std::min(cy + 1, dims_[1] - 1); ++iy)
       for (std::int64_t ix = std::max<std::int64_t>(cx - 1, 0); ix <= std::min(cx + 1, dims_[0] - 1); ++ix) {
-        const std::int64_t cell = ix + dims_[0] * (iy + dims_[1] * iz);
+        const std::uint64_t cell = cellBucket(ix, iy, iz, dims_, buckets_, hashed_);
+        if (hashed_) {  // two of the 27 cells in one bucket: scan it once
+          if (std::find(seen, seen + nSeen, cell) != seen + nSeen) continue;
+          seen[nSeen++] = cell;
+        }
         for (std::uint32_t s = cellStart_[cell]; s < cellStart_[cell + 1]; ++s) {
           const std::uint32_t q = sorted_[s];
           if (q == p) continue;
@@ -79,22 +86,21 @@ void NeighbourList<T>::build(std::size_t n, const Vec3<T>* x, const T* radius, c
   const double ext[3] = {double(hi.x) - lo.x, double(hi.y) - lo.y, double(hi.z) - lo.z};
   const CellGridShape shape = cellGridShape(ext, double(rMax), double(skin), active);
   lo_ = lo;
-  const double cell = shape.cell;
   for (int a = 0; a < 3; ++a) dims_[a] = shape.dims[a];
-  cellSize_ = static_cast<T>(cell);
-  const std::size_t cells = static_cast<std::size_t>(dims_[0] * dims_[1] * dims_[2]);
+  hashed_ = shape.hashed;
+  buckets_ = shape.buckets;
+  cell_ = shape.cell;
+  cellSize_ = static_cast<T>(shape.cell);
+  const std::size_t cells = static_cast<std::size_t>(buckets_);
 
-  // Cell keys and a stable counting sort by key (particles of a cell in increasing index order).
+  // Cell buckets and a stable counting sort by bucket (particles of a bucket in increasing index order).
   cellOf_.resize(n);
   cellStart_.assign(cells + 1, 0);
   parallelOver(n, [&](std::size_t p) {
     if (!(flags[p] & kParticleActive)) return;
-    const Vec3<T> r = (x[p] - lo_) / cellSize_;
-    const auto clampIdx = [](T v, std::int64_t d) {
-      return std::min<std::int64_t>(std::max<std::int64_t>(static_cast<std::int64_t>(v), 0), d - 1);
-    };
-    cellOf_[p] = static_cast<std::uint32_t>(clampIdx(r.x, dims_[0]) +
-                                            dims_[0] * (clampIdx(r.y, dims_[1]) + dims_[1] * clampIdx(r.z, dims_[2])));
+    std::int64_t c[3];
+    cellCoords(x[p], lo_, cellSize_, cell_, dims_, hashed_, c);
+    cellOf_[p] = static_cast<std::uint32_t>(cellBucket(c[0], c[1], c[2], dims_, buckets_, hashed_));
   });
   for (std::size_t p = 0; p < n; ++p)
     if (flags[p] & kParticleActive) ++cellStart_[cellOf_[p] + 1];
@@ -139,6 +145,13 @@ void NeighbourList<T>::build(std::size_t n, const Vec3<T>* x, const T* radius, c
       incoming_[e] = static_cast<std::uint32_t>(it - pairs_.begin());
     }
   });
+}
+
+template <class T>
+std::uint32_t NeighbourList<T>::maxCellOccupancy() const {
+  std::uint32_t m = 0;
+  for (std::size_t c = 0; c + 1 < cellStart_.size(); ++c) m = std::max(m, cellStart_[c + 1] - cellStart_[c]);
+  return m;
 }
 
 template <class T>

@@ -8,8 +8,9 @@
 //
 // A pair is listed when |x_i - x_j| < R_i + R_j + skin. The list stays valid while
 // 2 (max displacement since the build + max radius growth) <= skin (see stale()).
-// The cell edge is 2 R_max + skin; the number of cells is capped at ~2 per particle by enlarging
-// the cells, so a particle far from the rest costs larger cells, never memory.
+// The cell edge is 2 R_max + skin; when the bounding box would need more than ~2 cells per particle
+// (particles that flew off), the cells are hashed into 2 N + 8 buckets (solver/cell_grid_rule.h), so
+// a particle far from the rest costs neither memory nor candidates.
 // Known limit: a very wide radius distribution puts many small particles in the cells of the
 // largest one (the work per particle grows with the number of particles per cell).
 #include <cstddef>
@@ -42,7 +43,9 @@ public:
   const std::vector<T>& buildRadii() const { return rBuild_; }
   T skin() const { return skin_; }
   std::uint64_t builds() const { return builds_; }
-  std::size_t cellCount() const { return cellStart_.empty() ? 0 : cellStart_.size() - 1; }
+  std::size_t cellCount() const { return cellStart_.empty() ? 0 : cellStart_.size() - 1; }  // buckets
+  bool hashed() const { return hashed_; }
+  std::uint32_t maxCellOccupancy() const;  // most particles in one bucket (diagnostics, tests)
 
 private:
   template <class F>
@@ -52,7 +55,10 @@ private:
   std::uint64_t builds_ = 0;
   Vec3<T> lo_{};
   T cellSize_ = T(1);
+  double cell_ = 1;
   std::int64_t dims_[3] = {1, 1, 1};
+  std::uint64_t buckets_ = 1;
+  bool hashed_ = false;
   std::vector<std::uint32_t> cellOf_, cellStart_, sorted_;
   std::vector<std::uint32_t> ownCount_, inCount_;
   std::vector<ParticlePair> pairs_;

@@ -33,6 +33,7 @@ TransportState makeTransportState(const Scene& scene) {
   s.moisture.resize(n);
   s.biomass.resize(n);
   s.charMass.assign(n, 0.0);
+  s.charOnset.assign(n, -1.0);
   s.porosity.assign(n, t.shrink.initialPorosity);
   s.radius.resize(n);
   s.externalArea.resize(n);
@@ -288,6 +289,29 @@ void TransportPass::shrink() {
     s.bondRadius[b] = s.bondRadius0[b] * f;
     s.bondLength[b] = s.bondLength0[b] * f;
   });
+}
+
+void markCharOnset(TransportState& st) {
+  if (st.charOnset.size() != st.size()) st.charOnset.assign(st.size(), -1.0);
+  for (std::size_t k = 0; k < st.size(); ++k) {
+    if (st.charOnset[k] >= 0) continue;
+    const double m = st.moisture[k] + st.biomass[k] + st.charMass[k];
+    if (m > 0 && st.charMass[k] >= kCharOnset * m) st.charOnset[k] = st.time;
+  }
+}
+
+OnsetStatistic breakagesAfterCharOnset(const TransportState& st, const std::vector<std::uint32_t>& bond,
+                                       const std::vector<double>& time, double window) {
+  OnsetStatistic s;
+  for (std::size_t e = 0; e < bond.size(); ++e) {
+    const ParticlePair p = st.pair.at(bond[e]);
+    const double a = st.charOnset.at(p.i), b = st.charOnset.at(p.j);
+    const double onset = a < 0 ? b : b < 0 ? a : std::min(a, b);
+    ++s.breakages;
+    if (onset < 0 || time[e] < onset) ++s.beforeOnset;
+    else if (time[e] - onset <= window) ++s.withinWindow;
+  }
+  return s;
 }
 
 }  // namespace pbpm

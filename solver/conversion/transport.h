@@ -33,6 +33,10 @@ struct TransportState {
   std::vector<double> radius0, area0;               // m, m^2 at t = 0 (or at the last area update)
   double areaScale = 1;                             // thermal.external_area_total / the given areas' sum (1 without it)
   std::vector<Vec3d> position;                      // m: centres (updated by the mechanics when it runs)
+  // Coupled runs: the time each particle's char fraction X_C (Eq. 13) first reached kCharOnset, s
+  // (-1 before), kept on the host after every transport step (markCharOnset): the paper's
+  // "breakages within 0.5 s after a significant change in their char content (dX_C > 0.1)".
+  std::vector<double> charOnset;
   // bonds
   std::vector<ParticlePair> pair;
   std::vector<double> bondRadius0, bondLength0;     // m at t = 0
@@ -54,6 +58,21 @@ struct TransportState {
 // The state at t = 0: T0, wet masses from the material density (moisture fraction of the wet mass),
 // areas from the scene (ThermalSettings::areaSource), bond lengths = centre distances.
 TransportState makeTransportState(const Scene& scene);
+
+// X_C of a "significant change in the char content" (Sect. 3.3: dX_C > 0.1; X_C starts at 0).
+constexpr double kCharOnset = 0.1;
+
+// Sets charOnset[k] = time for the particles whose X_C reached kCharOnset since the last call.
+void markCharOnset(TransportState& st);
+
+// Breakages against the char onset of their bond (the earlier of its two particles'): of `breaks`
+// breakages at times t_b of bonds b, how many came within `window` s after the onset
+// (0 <= t_b - onset <= window), how many before any onset.
+struct OnsetStatistic {
+  std::size_t breakages = 0, withinWindow = 0, beforeOnset = 0;
+};
+OnsetStatistic breakagesAfterCharOnset(const TransportState& st, const std::vector<std::uint32_t>& bond,
+                                       const std::vector<double>& time, double window);
 
 // Totals over the pellet (deterministic order).
 struct TransportTotals {

@@ -51,16 +51,13 @@ __global__ void boxKernel(ParticleView<T> p, double* partial) {
     for (int f = 0; f < kBoxFields; ++f) partial[blockIdx.x * kBoxFields + f] = sh[f][0];
 }
 
+// The host's CellGridShape for the kernels (cells: the number of buckets).
 struct Grid {
   std::int64_t dims[3];
   std::uint32_t cells;
+  bool hashed;
+  double cell;
 };
-
-template <class T>
-__device__ inline std::int64_t clampIdx(T v, std::int64_t d) {
-  const std::int64_t c = static_cast<std::int64_t>(v);
-  return c < 0 ? 0 : (c > d - 1 ? d - 1 : c);
-}
 
 template <class T>
 __global__ void keyKernel(ParticleView<T> p, Vec3<T> lo, T cellSize, Grid g, std::uint32_t* key, std::uint32_t* index,
@@ -74,9 +71,9 @@ __global__ void keyKernel(ParticleView<T> p, Vec3<T> lo, T cellSize, Grid g, std
     key[k] = g.cells;  // sorts behind every cell: never a candidate
     return;
   }
-  const Vec3<T> r = (p.x[k] - lo) / cellSize;
-  key[k] = static_cast<std::uint32_t>(clampIdx(r.x, g.dims[0]) +
-                                      g.dims[0] * (clampIdx(r.y, g.dims[1]) + g.dims[1] * clampIdx(r.z, g.dims[2])));
+  std::int64_t c[3];
+  cellCoords(p.x[k], lo, cellSize, g.cell, g.dims, g.hashed, c);
+  key[k] = static_cast<std::uint32_t>(cellBucket(c[0], c[1], c[2], g.dims, g.cells, g.hashed));
 }
 
 __global__ void cellStartKernel(const std::uint32_t* keySorted, std::uint32_t n, std::uint32_t cells,
@@ -92,23 +89,35 @@ __global__ void cellStartKernel(const std::uint32_t* keySorted, std::uint32_t n,
   cellStart[c] = lo;
 }
 
+template <class T>
 struct Cells {
   const std::uint32_t *key, *start, *sorted;
   Grid g;
+  Vec3<T> lo;
+  T cellSize;
 };
 
 // NeighbourList::forEachCandidate, line by line.
 template <class T, class F>
-__device__ inline void forEachCandidate(std::uint32_t p, const ParticleView<T>& pv, const Cells& c, T skin, F&& f) {
-  const std::int64_t cell0 = c.key[p];
+__device__ inline void forEachCandidate(std::uint32_t p, const ParticleView<T>& pv, const Cells<T>& c, T skin, F&& f) {
   const std::int64_t* dims = c.g.dims;
-  const std::int64_t cx = cell0 % dims[0], cy = (cell0 / dims[0]) % dims[1], cz = cell0 / (dims[0] * dims[1]);
-  const T rp = pv.radius[p];
   const Vec3<T> xp = pv.x[p];
+  std::int64_t cc[3];
+  cellCoords(xp, c.lo, c.cellSize, c.g.cell, dims, c.g.hashed, cc);
+  const std::int64_t cx = cc[0], cy = cc[1], cz = cc[2];
+  const T rp = pv.radius[p];
+  std::uint64_t seen[27];
+  int nSeen = 0;
   for (std::int64_t iz = cz > 0 ? cz - 1 : 0; iz <= (cz + 1 < dims[2] - 1 ? cz + 1 : dims[2] - 1); ++iz)
     for (std::int64_t iy = cy > 0 ? cy - 1 : 0; iy <= (cy + 1 < dims[1] - 1 ? cy + 1 : dims[1] - 1); ++iy)
       for (std::int64_t ix = cx > 0 ? cx - 1 : 0; ix <= (cx + 1 < dims[0] - 1 ? cx + 1 : dims[0] - 1); ++ix) {
-        const std::int64_t cell = ix + dims[0] * (iy + dims[1] * iz);
+        const std::uint64_t cell = cellBucket(ix, iy, iz, dims, c.g.cells, c.g.hashed);
+        if (c.g.hashed) {  // two of the 27 cells in one bucket: scan it once
+          bool again = false;
+          for (int k = 0; k < nSeen; ++k) again = again || seen[k] == cell;
+          if (again) continue;
+          seen[nSeen++] = cell;
+        }
         for (std::uint32_t s = c.start[cell]; s < c.start[cell + 1]; ++s) {
           const std::uint32_t q = c.sorted[s];
           if (q == p) continue;
@@ -119,7 +128,7 @@ __device__ inline void forEachCandidate(std::uint32_t p, const ParticleView<T>& 
 }
 
 template <class T>
-__global__ void countKernel(ParticleView<T> pv, Cells c, T skin, std::uint32_t* ownCount, std::uint32_t* inCount) {
+__global__ void countKernel(ParticleView<T> pv, Cells<T> c, T skin, std::uint32_t* ownCount, std::uint32_t* inCount) {
   const std::uint32_t p = blockIdx.x * blockDim.x + threadIdx.x;
   if (p > pv.n) return;
   std::uint32_t own = 0, in = 0;
@@ -130,7 +139,7 @@ __global__ void countKernel(ParticleView<T> pv, Cells c, T skin, std::uint32_t* 
 }
 
 template <class T>
-__global__ void fillKernel(ParticleView<T> pv, Cells c, T skin, const std::uint32_t* ownedStart,
+__global__ void fillKernel(ParticleView<T> pv, Cells<T> c, T skin, const std::uint32_t* ownedStart,
                            const std::uint32_t* incomingStart, ParticlePair* pairs, std::uint32_t* incoming) {
   const std::uint32_t p = blockIdx.x * blockDim.x + threadIdx.x;
   if (p >= pv.n || !(pv.flags[p] & kParticleActive)) return;
@@ -210,7 +219,9 @@ void DeviceNeighbourList<T>::build(const ParticleView<T>& p, T skin, cudaStream_
   const double cell = shape.cell;
   Grid g{};
   for (int a = 0; a < 3; ++a) g.dims[a] = shape.dims[a];
-  g.cells = static_cast<std::uint32_t>(g.dims[0] * g.dims[1] * g.dims[2]);
+  g.cells = static_cast<std::uint32_t>(shape.buckets);
+  g.hashed = shape.hashed;
+  g.cell = cell;
   cells_ = g.cells;
   const T cellSize = static_cast<T>(cell);
 
@@ -249,7 +260,7 @@ void DeviceNeighbourList<T>::build(const ParticleView<T>& p, T skin, cudaStream_
                                                                                      cellStart_.data());
   PBPM_CUDA_LAUNCHED();
 
-  const Cells c{key_.data(), cellStart_.data(), sorted_.data(), g};
+  const Cells<T> c{key_.data(), cellStart_.data(), sorted_.data(), g, lo, cellSize};
   countKernel<T><<<blocksFor(std::size_t(n) + 1, kThreads), kThreads, 0, s>>>(p, c, skin, ownCount_.data(),
                                                                                inCount_.data());
   PBPM_CUDA_LAUNCHED();

@@ -65,6 +65,8 @@ void CoupledTransport<T>::afterStep(Simulation<T>& sim) {
       << " s is above the local stability limit " << lastLimit << " s; rerun with a smaller thermal.dt";
     throw SimulationError(o.str());
   }
+  pass_->syncToHost();
+  markCharOnset(st_);
   if (scene_.thermal.shrinkage) shrinkMechanics(sim);
   const ThermalSettings& t = scene_.thermal;
   if (areas_ && ((t.surfaceUpdateBrokenBonds && sim.breakEvents().size() - st_.surfaceBroken >= t.surfaceUpdateBrokenBonds) ||
@@ -114,7 +116,16 @@ void CoupledTransport<T>::appendRow(std::vector<double>& row) {
 template <class T>
 std::vector<FieldRef> CoupledTransport<T>::snapshotFields() {
   pass_->syncToHost();
-  return fields_.particle(st_);
+  std::vector<FieldRef> f = fields_.particle(st_);
+  f.push_back({"char_onset_time", "s", &st_.charOnset});
+  return f;
+}
+
+template <class T>
+std::vector<std::string> CoupledTransport<T>::snapshotFieldNames() {
+  std::vector<std::string> n = TransportSnapshotFields::names();
+  n.push_back("char_onset_time");
+  return n;
 }
 
 template <class T>

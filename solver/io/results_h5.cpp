@@ -436,6 +436,7 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
     put(tg, "bond_radius", t->bondRadius, "m", true);
     put(tg, "bond_length", t->bondLength, "m", true);
     put(tg, "bond_intact", t->bondIntact, "1", true);
+    if (!t->charOnset.empty()) put(tg, "char_onset_time", t->charOnset, "s", true);
   }
   wcheck(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush " + path_);
 }
@@ -566,6 +567,7 @@ Checkpoint readCheckpoint(const std::string& path) {
     t.bondRadius = r.read<double>(T + "/bond_radius", 0, m);
     t.bondLength = r.read<double>(T + "/bond_length", 0, m);
     t.bondIntact = r.read<std::uint8_t>(T + "/bond_intact", 0, m);
+    if (r.exists(T + "/char_onset_time")) t.charOnset = r.read<double>(T + "/char_onset_time", 0, n);
     t.pair = b.pair;  // the transport's bonds are the mechanics' (same order)
     cp.transport = std::move(t);
   }

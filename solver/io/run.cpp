@@ -132,11 +132,17 @@ std::string RunSummary::summaryText() const {
   o << "  broken bonds " << brokenBonds << " of " << bonds;
   if (bonds) o << " (" << fmt("%.3g", 100.0 * double(brokenBonds) / double(bonds)) << " %)";
   o << ", removed particles " << removedParticles << "\n";
+  o << "  wall time in mechanical steps " << fmt("%.3f", mechanicsSeconds) << " s (" << neighbourBuilds
+    << " neighbour-list builds)";
+  if (transportDt > 0) o << ", in transport steps " << fmt("%.3f", transportSeconds) << " s";
+  o << "\n";
   if (transportDt > 0)
     o << "  transport every " << fmt("%.0f", transportDt / dt) << " steps (dt " << fmt("%.4g", transportDt) << " s, limit "
       << fmt("%.4g", transportLimit) << " s): mass ratio " << fmt("%.6g", massRatio) << ", energy residual "
       << fmt("%.3g", energyResidual) << " of the heat in " << fmt("%.6g", heatIn) << " J; " << surfaceUpdates
-      << " surface updates (" << fmt("%.2f", surfaceSeconds) << " s)\n";
+      << " surface updates (" << fmt("%.2f", surfaceSeconds) << " s)\n"
+      << "  breakages within 0.5 s after their bond's char onset (X_C >= 0.1): " << breakagesWithinHalfSecondOfCharOnset
+      << " of " << breakagesByLoad << ", before any onset: " << breakagesBeforeCharOnset << "\n";
   o << "  energy balance: start " << fmt("%.6g", energyStart) << " J, end " << fmt("%.6g", energyEnd)
     << " J, work put in <= " << fmt("%.6g", workBound) << " J; dissipated or released by breakage >= "
     << fmt("%.6g", energyStart + workBound - energyEnd) << " J (relative change of the total "
@@ -202,7 +208,7 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   const OutputSettings& out = cfg.output;
   if (cp) {
     continueOutputs(out, sim.dt(), sim.stepCount(), sim.time(), history, *writer, opt.restart,
-                    ct ? TransportSnapshotFields::names() : std::vector<std::string>{});
+                    ct ? CoupledTransport<T>::snapshotFieldNames() : std::vector<std::string>{});
   } else {
     record(history, sim, elastic, ct);
     writer->snapshot(inDouble(sim.state(), buffer), fields());
@@ -225,8 +231,14 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   std::string reason = stopReason(cfg, sim, ct);
   while (reason.empty()) {
     const double tPrev = sim.time();
-    sim.step();
-    if (ct) ct->afterStep(sim);
+    const auto s0 = Clock::now();
+    sum.neighbourBuilds += sim.step().neighboursRebuilt;
+    const auto s1 = Clock::now();
+    sum.mechanicsSeconds += std::chrono::duration<double>(s1 - s0).count();
+    if (ct) {
+      ct->afterStep(sim);
+      sum.transportSeconds += std::chrono::duration<double>(Clock::now() - s1).count();
+    }
     progress.advance();
     reason = Progress::cancelled() ? "interrupted" : stopReason(cfg, sim, ct);
     const std::uint64_t step = sim.stepCount();
@@ -280,6 +292,14 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
     sum.massRatio = tot.mass0 > 0 ? tot.mass / tot.mass0 : 1.0;
     sum.heatIn = st.heatIn;
     sum.energyResidual = st.heatIn != 0 ? (st.heatIn - st.sensible - st.latent - st.reaction) / st.heatIn : 0.0;
+    std::vector<std::uint32_t> bond;
+    std::vector<double> when;
+    for (const BreakEvent& e : sim.breakEvents())
+      if (e.mode != kBondParticleRemoved) bond.push_back(e.bond), when.push_back(e.time);
+    const OnsetStatistic o = breakagesAfterCharOnset(st, bond, when, 0.5);
+    sum.breakagesWithinHalfSecondOfCharOnset = o.withinWindow;
+    sum.breakagesBeforeCharOnset = o.beforeOnset;
+    sum.breakagesByLoad = o.breakages;
     sum.surfaceUpdates = ct->surfaceUpdates();
     sum.surfaceSeconds = ct->surfaceSeconds();
   }

@@ -47,6 +47,13 @@ struct RunSummary {
   double transportDt = 0, transportLimit = 0, massRatio = 1, heatIn = 0, energyResidual = 0;
   std::uint64_t surfaceUpdates = 0;  // coupled runs: external-area re-detections and their wall time
   double surfaceSeconds = 0;
+  // Where the wall time went: neighbour-list builds (contacts on), seconds in the mechanical steps
+  // and in the transport steps with their shrinkage hand-over (coupled runs).
+  std::uint64_t neighbourBuilds = 0;
+  // Coupled runs: breakages within 0.5 s after their bond's char onset (X_C >= 0.1; Sect. 3.3's
+  // "85 % of the bond breakages within 0.5 s after dX_C > 0.1") and before any onset.
+  std::uint64_t breakagesWithinHalfSecondOfCharOnset = 0, breakagesBeforeCharOnset = 0, breakagesByLoad = 0;
+  double mechanicsSeconds = 0, transportSeconds = 0;
   std::string summaryText() const;
 };
 

@@ -92,6 +92,7 @@ void restoreTransport(TransportState& st, const TransportState& saved, const std
   st.bondRadius = saved.bondRadius;
   st.bondLength = saved.bondLength;
   st.bondIntact = saved.bondIntact;
+  st.charOnset = saved.charOnset.empty() ? std::vector<double>(st.size(), -1.0) : saved.charOnset;
   st.heatIn = saved.heatIn, st.sensible = saved.sensible, st.latent = saved.latent, st.reaction = saved.reaction;
   st.evaporated = saved.evaporated, st.volatiles = saved.volatiles;
   st.time = saved.time;

@@ -82,15 +82,48 @@ TEST(NeighbourList, ValidWhileDisplacementsStayWithinHalfTheSkin) {
   EXPECT_TRUE(nl.stale(0.3 * skin, 0.21 * skin));  // growing radii use up the skin as well
 }
 
-TEST(NeighbourList, FarAwayParticleCostsCellsNotMemory) {
-  Cloud c = randomCloud(500, 4);
-  c.x.push_back({1e3, -2e3, 5e2});  // a kilometre away
+// Particles that flew off (a far flier, fragments in several directions, a touching pair far
+// away): the grid is hashed, the pellet's particles keep their cells (the old rule enlarged the
+// cells until the whole cloud shared a few: O(N^2) per build, 40x the step time of the coupled
+// run), and the list is still the brute force's. In float as well (coordinates from the origin in
+// double, not from a far box corner).
+template <class T>
+void farFliers() {
+  Cloud c = randomCloud(3000, 4);
+  const Vec3d far[] = {{1e3, -2e3, 5e2}, {-1.0, 0.0, 0.0}, {0.0, 2.5, 0.0}, {0.0, 0.0, -40.0}, {3e5, 3e5, 3e5}};
+  for (const Vec3d& x : far) {
+    c.x.push_back(x);
+    c.r.push_back(100e-6);
+    c.flags.push_back(kParticleActive);
+  }
+  c.x.push_back({0.0, 2.5 + 150e-6, 0.0});  // touches the flier at y = 2.5 m
   c.r.push_back(100e-6);
   c.flags.push_back(kParticleActive);
+  std::vector<Vec3<T>> x;
+  std::vector<T> r;
+  for (std::size_t k = 0; k < c.x.size(); ++k) x.push_back(vec3Cast<T>(c.x[k])), r.push_back(T(c.r[k]));
+  NeighbourList<T> nl;
+  nl.build(x.size(), x.data(), r.data(), c.flags.data(), T(20e-6));
+  EXPECT_TRUE(nl.hashed());
+  EXPECT_LE(nl.cellCount(), 2 * c.x.size() + 8);
+  EXPECT_LE(nl.maxCellOccupancy(), 16u) << "the far particles must not merge the cloud's cells";
+  const auto ref = bruteForcePairs(x.size(), x.data(), r.data(), c.flags.data(), T(20e-6));
+  const ParticlePair farPair{3002, static_cast<std::uint32_t>(c.x.size() - 1)};
+  EXPECT_TRUE(std::binary_search(ref.begin(), ref.end(), farPair));
+  EXPECT_TRUE(nl.pairs() == ref) << nl.pairs().size() << " vs " << ref.size();
+}
+
+TEST(NeighbourList, FarFliersHashTheGridAndKeepTheCells) {
+  farFliers<double>();
+  farFliers<float>();
+}
+
+TEST(NeighbourList, CompactCloudKeepsTheDenseGrid) {
+  Cloud c = randomCloud(3000, 6);
   NeighbourList<double> nl;
   nl.build(c.x.size(), c.x.data(), c.r.data(), c.flags.data(), 20e-6);
-  EXPECT_LE(nl.cellCount(), 2 * c.x.size() + 8);
-  EXPECT_TRUE(nl.pairs() == bruteForcePairs(c.x.size(), c.x.data(), c.r.data(), c.flags.data(), 20e-6));
+  EXPECT_FALSE(nl.hashed());
+  EXPECT_LE(nl.maxCellOccupancy(), 16u);
 }
 
 // 200 particles jittered by 1 nm around one point: one cell holds them all and every pair overlaps

@@ -13,6 +13,7 @@
 #include "scratch_dir.h"
 #include "solver/io/results_h5.h"
 #include "solver/io/run.h"
+#include "solver/conversion/transport.h"
 
 namespace pbpm {
 namespace {
@@ -128,6 +129,32 @@ TEST(TransportRun, HalvingTheTransportStepChangesTheMassRatioBelow1e3) {
   EXPECT_NE(a.massRatio, b.massRatio);
 }
 
+// The char onset and the breakage statistic on hand-set values: X_C = char / (moisture + biomass +
+// char) reaches 0.1 at the step it is first marked; a bond's onset is its earlier particle's.
+TEST(TransportRun, CharOnsetAndBreakagesAfterIt) {
+  TransportState st;
+  st.temperature.assign(4, 300.0);
+  st.moisture.assign(4, 0.0);
+  st.biomass = {1.0, 0.95, 0.8, 1.0};
+  st.charMass = {0.0, 0.05, 0.2, 0.0};  // X_C = 0, 0.05, 0.2, 0
+  st.pair = {{0, 1}, {1, 2}, {2, 3}, {0, 3}};
+  st.time = 1.0;
+  markCharOnset(st);
+  EXPECT_EQ(st.charOnset, (std::vector<double>{-1, -1, 1.0, -1}));
+  st.time = 2.0;
+  st.charMass[1] = 0.11;      // X_C = 0.104
+  st.charMass[2] = 0.9;       // already marked: keeps t = 1
+  markCharOnset(st);
+  EXPECT_EQ(st.charOnset[1], 2.0);
+  EXPECT_EQ(st.charOnset[2], 1.0);
+  // bond 1 (onset 1.0) at 1.3: within; bond 2 (onset 1.0) at 1.6: after the window;
+  // bond 0 (onset 2.0) at 2.5: within (the edge counts); bond 3 (no onset): before; bond 0 at 1.9: before.
+  const OnsetStatistic s = breakagesAfterCharOnset(st, {1, 2, 0, 3, 0}, {1.3, 1.6, 2.5, 4.0, 1.9}, 0.5);
+  EXPECT_EQ(s.breakages, 5u);
+  EXPECT_EQ(s.withinWindow, 2u);
+  EXPECT_EQ(s.beforeOnset, 2u);
+}
+
 TEST(TransportRun, CoupledBlockShrinksUnderItsBondsAndRestartsBitwise) {
   // Mass scaling 1e6: the mechanical step is 1000 x the unscaled one, still ~100 per transport step.
   std::string text = std::string(kBlock) +
@@ -153,6 +180,13 @@ TEST(TransportRun, CoupledBlockShrinksUnderItsBondsAndRestartsBitwise) {
   };
   const double expected = std::cbrt(a.massRatio / 0.625);
   EXPECT_NEAR(extent(x1) / extent(x0), expected, 0.03 * expected);
+  // Every particle converted, so every one has its char onset (X_C >= 0.1) inside the run.
+  const std::vector<double> onset = h.read(h.lastSnapshot() + "/particles/char_onset_time");
+  ASSERT_EQ(onset.size(), x1.size() / 3);
+  for (const double t : onset) {
+    EXPECT_GT(t, 0.0);
+    EXPECT_LE(t, 0.6);
+  }
   run(text + "[stop]\nmax_steps = 1500\n", "coupled-b");
   const RunSummary c = run(text, "coupled-c", "coupled-b");
   EXPECT_EQ(c.totalSteps, a.totalSteps);
