@@ -143,6 +143,10 @@ std::string RunSummary::summaryText() const {
       << " surface updates (" << fmt("%.2f", surfaceSeconds) << " s)\n"
       << "  breakages within 0.5 s after their bond's char onset (X_C >= 0.1): " << breakagesWithinHalfSecondOfCharOnset
       << " of " << breakagesByLoad << ", before any onset: " << breakagesBeforeCharOnset << "\n";
+  if (!std::isfinite(energyStart) || !std::isfinite(energyEnd)) {
+    o << "  energy balance of the mechanics: not recorded (output.elastic_energy = false)\n";
+    return o.str();
+  }
   o << "  energy balance: start " << fmt("%.6g", energyStart) << " J, end " << fmt("%.6g", energyEnd)
     << " J, work put in <= " << fmt("%.6g", workBound) << " J; dissipated or released by breakage >= "
     << fmt("%.6g", energyStart + workBound - energyEnd) << " J (relative change of the total "
