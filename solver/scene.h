@@ -146,6 +146,7 @@ struct ThermalSettings {
   // current structure) every this many newly broken bonds and/or this interval of simulated time
   // (0: off). Needs bpm-run's imaging area provider.
   std::uint64_t surfaceUpdateBrokenBonds = 0;
+  double surfaceUpdateBrokenFraction = 0.0;  // the same trigger as a fraction of the bonds (0: off)
   double surfaceUpdateInterval = 0.0;     // s
   double surfaceVoxelSize = 12e-6;        // m, of the re-detection (the paper's CT voxel)
   double surfaceProbeDiameter = 100e-6;   // m (the bed material, Sect. 2.5.2)

@@ -1,5 +1,6 @@
 #include "solver/io/coupled.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -29,7 +30,11 @@ CoupledTransport<T>::CoupledTransport(const RunConfig& cfg, Simulation<T>& sim, 
   // l_b0 of Eq. 36, as makeState set it.
   restLength0_.resize(scene_.bonds.size());
   for (std::size_t k = 0; k < scene_.bonds.size(); ++k) restLength0_[k] = double(initialRestLength<T>(scene_, scene_.bonds[k]));
-  if (t.surfaceUpdateBrokenBonds || t.surfaceUpdateInterval > 0) {
+  brokenTrigger_ = t.surfaceUpdateBrokenBonds;
+  if (t.surfaceUpdateBrokenFraction > 0)
+    brokenTrigger_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(t.surfaceUpdateBrokenFraction *
+                                                                                     double(scene_.bonds.size()))));
+  if (brokenTrigger_ || t.surfaceUpdateInterval > 0) {
     if (!opt.areaProvider)
       throw InputError(cfg.sceneFile + ": thermal.surface_update_* needs the imaging surface detection, which this "
                        "build of bpm-run lacks (built without imaging); expected both 0");
@@ -69,7 +74,7 @@ void CoupledTransport<T>::afterStep(Simulation<T>& sim) {
   markCharOnset(st_);
   if (scene_.thermal.shrinkage) shrinkMechanics(sim);
   const ThermalSettings& t = scene_.thermal;
-  if (areas_ && ((t.surfaceUpdateBrokenBonds && sim.breakEvents().size() - st_.surfaceBroken >= t.surfaceUpdateBrokenBonds) ||
+  if (areas_ && ((brokenTrigger_ && sim.breakEvents().size() - st_.surfaceBroken >= brokenTrigger_) ||
                  (t.surfaceUpdateInterval > 0 && st_.time - st_.surfaceTime >= t.surfaceUpdateInterval * (1 - 1e-12))))
     updateSurface(sim);
 }

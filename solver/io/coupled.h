@@ -58,6 +58,7 @@ private:
   std::vector<double> restLength0_;
   std::size_t core_ = 0;
   std::uint64_t surfaceUpdates_ = 0;
+  std::uint64_t brokenTrigger_ = 0;  // newly broken bonds that trigger a surface update (0: off)
   double surfaceSeconds_ = 0;
   TransportSnapshotFields fields_;
 };

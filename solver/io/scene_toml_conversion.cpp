@@ -59,16 +59,20 @@ void readConversion(Reader& top, RunConfig& c) {
   else r.fail("external_area", *r.get("external_area"), "'structure' (the structure's / particles' external_area) or 'sphere' (4 pi r0^2)");
   t.externalAreaTotal = r.number("external_area_total", 0.0, kNonNegative);
   t.surfaceUpdateBrokenBonds = r.count("surface_update_broken_bonds", 0, 0);
+  t.surfaceUpdateBrokenFraction = r.number("surface_update_broken_fraction", 0.0, Range{0, 1, false, false});
+  if (t.surfaceUpdateBrokenBonds && t.surfaceUpdateBrokenFraction > 0)
+    r.failText("surface_update_broken_fraction", "give surface_update_broken_bonds or surface_update_broken_fraction, not both");
   t.surfaceUpdateInterval = r.number("surface_update_interval", 0.0, kNonNegative);
   t.surfaceVoxelSize = r.number("surface_voxel_size", t.surfaceVoxelSize, kPositive);
   t.surfaceProbeDiameter = r.number("surface_probe_diameter", t.surfaceProbeDiameter, kPositive);
-  if ((t.surfaceUpdateBrokenBonds || t.surfaceUpdateInterval > 0) && !t.mechanics)
-    r.failText(t.surfaceUpdateBrokenBonds ? "surface_update_broken_bonds" : "surface_update_interval", "surface updates need physics.mechanics = true (without mechanics "
+  if ((t.surfaceUpdateBrokenBonds || t.surfaceUpdateBrokenFraction > 0 || t.surfaceUpdateInterval > 0) && !t.mechanics)
+    r.failText(t.surfaceUpdateBrokenBonds ? "surface_update_broken_bonds"
+               : t.surfaceUpdateBrokenFraction > 0 ? "surface_update_broken_fraction" : "surface_update_interval", "surface updates need physics.mechanics = true (without mechanics "
                                               "nothing breaks and the pellet keeps its shape)");
   r.finish({"dt", "dt_fraction_of_limit", "allow_above_limit", "initial_temperature", "moisture_fraction",
             "bed_temperature", "convection", "radiation", "surface_emissivity", "particle_emissivity", "back_scatter",
             "bed_emissivity", "heat_capacity", "moisture_heat_capacity", "biomass_conductivity", "char_conductivity",
-            "external_area", "external_area_total", "surface_update_broken_bonds", "surface_update_interval", "surface_voxel_size",
+            "external_area", "external_area_total", "surface_update_broken_bonds", "surface_update_broken_fraction", "surface_update_interval", "surface_voxel_size",
             "surface_probe_diameter"});
   if (ch) {
     Reader q(*ch, "chemistry", top.where());

@@ -76,6 +76,7 @@ std::string resolvedSceneToml(const RunConfig& c) {
       << (t.areaSource == AreaSource::Sphere ? "\"sphere\"" : "\"structure\"")
       << "\nexternal_area_total = " << num(t.externalAreaTotal)
       << "\nsurface_update_broken_bonds = " << t.surfaceUpdateBrokenBonds
+      << "\nsurface_update_broken_fraction = " << num(t.surfaceUpdateBrokenFraction)
       << "\nsurface_update_interval = " << num(t.surfaceUpdateInterval)
       << "\nsurface_voxel_size = " << num(t.surfaceVoxelSize)
       << "\nsurface_probe_diameter = " << num(t.surfaceProbeDiameter) << "\n";

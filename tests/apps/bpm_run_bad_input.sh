@@ -55,6 +55,11 @@ sed -e 's/^heat_capacity = "table1"/heat_capacity = "dulong-petit"/' "$sp" > "$d
 expect2 "law.toml" "thermal.heat_capacity" "table1" -- --scene "$dir/law.toml" --out "$dir/r.h5"
 sed -e 's/^convection = 550.0/convection = -550.0/' "$sp" > "$dir/neg_h.toml"
 expect2 "neg_h.toml" "thermal.convection" ">= 0" -- --scene "$dir/neg_h.toml" --out "$dir/r.h5"
+ds=$src/data/scenes/devol-structure-1173K.toml
+sed -e 's/^surface_update_broken_fraction = 0.01/surface_update_broken_fraction = 1.5/' "$ds" > "$dir/frac.toml"
+expect2 "frac.toml" "thermal.surface_update_broken_fraction" "[0, 1]" -- --scene "$dir/frac.toml" --out "$dir/r.h5"
+sed -e 's/^surface_update_broken_fraction = 0.01/surface_update_broken_fraction = 0.01\nsurface_update_broken_bonds = 100/' "$ds" > "$dir/both.toml"
+expect2 "both.toml" "thermal.surface_update_broken_fraction" "not both" -- --scene "$dir/both.toml" --out "$dir/r.h5"
 expect2 "--out" -- --scene "$good"
 if ls "$dir" | grep -q -e '\.tmp-' -e '^r\.' ; then echo "FAIL: output left behind: $(ls "$dir")"; fail=1; fi
 [ $fail -eq 0 ] && echo "bpm-run bad input: all cases exit 2 with file and field named, nothing left behind"
