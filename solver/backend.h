@@ -65,6 +65,13 @@ public:
   virtual void stateChanged() = 0;
   // Make the host State current (a no-op for the CPU backend).
   virtual void syncToHost() = 0;
+  // Lean versions for the coupled run's hand-over (CUDA: ~25 MB instead of ~200 MB per transport
+  // step on 1.3 M bonds). syncGeometryToHost: only the host's positions and bond status become
+  // current (call syncToHost before reading anything else, and before a stateChanged()).
+  // geometryChanged: the host changed only particle radii, bond radii and rest lengths, no radius
+  // grew (shrinkage), so the neighbour list stays valid; prime() follows.
+  virtual void syncGeometryToHost() { syncToHost(); }
+  virtual void geometryChanged() { stateChanged(); }
 };
 
 }  // namespace pbpm

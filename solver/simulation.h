@@ -95,6 +95,11 @@ public:
   // Makes the host State current (a no-op on the CPU backend); call before reading state() when
   // the backend keeps its own copy (CUDA).
   void syncToHost() { backend_->syncToHost(); }
+  // The coupled run's lean hand-over (Backend::syncGeometryToHost / geometryChanged): positions and
+  // bond status to the host; radii, bond radii and rest lengths (shrinking only) back, then the
+  // forces are re-evaluated as stateChanged() does, without rebuilding the neighbour list.
+  void syncGeometryToHost() { backend_->syncGeometryToHost(); }
+  void geometryChanged();
 
   // Continue a run: replaces the state by a checkpointed one (same particles, bonds and walls as
   // this scene; InputError naming `where` otherwise) and the event logs and energy watch by the

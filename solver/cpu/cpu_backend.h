@@ -35,6 +35,7 @@ public:
   Energies energies() override;
   void stateChanged() override;
   void syncToHost() override {}
+  void geometryChanged() override {}  // the state is the host's; shrinking radii keep the list valid
 
   const NeighbourList<T>& neighbours() const { return nl_; }
 

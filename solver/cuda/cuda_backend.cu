@@ -60,6 +60,8 @@ public:
   Energies energies() override;
   void stateChanged() override;
   void syncToHost() override;
+  void syncGeometryToHost() override;
+  void geometryChanged() override;
 
   CudaBackendInfo info() const { return {nl_.builds(), nl_.pairCount(), nl_.cellCount(), syncs_}; }
 
@@ -266,6 +268,20 @@ void CudaBackend<T>::syncToHost() {
   wallShear_.download(s_.wallShear, stream_);
   nl_.pairs.download(s_.contacts.pair, stream_);
   contactShear_.download(s_.contacts.shear, stream_);
+}
+
+template <class T>
+void CudaBackend<T>::syncGeometryToHost() {
+  x_[cur_].download(s_.particles.position, stream_);
+  bStatus_.download(s_.bonds.status, stream_);
+}
+
+template <class T>
+void CudaBackend<T>::geometryChanged() {
+  radius_.upload(s_.particles.radius, stream_);
+  bRadius_.upload(s_.bonds.radius, stream_);
+  bRest_.upload(s_.bonds.restLength, stream_);
+  PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // pageable host memory
 }
 
 template <class T>

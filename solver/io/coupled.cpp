@@ -57,7 +57,7 @@ CoupledTransport<T>::CoupledTransport(const RunConfig& cfg, Simulation<T>& sim, 
 template <class T>
 void CoupledTransport<T>::afterStep(Simulation<T>& sim) {
   if (sim.stepCount() % substeps_ != 0) return;
-  sim.syncToHost();
+  sim.syncGeometryToHost();
   const State<T>& m = sim.state();
   for (std::size_t k = 0; k < st_.size(); ++k) st_.position[k] = vec3Cast<double>(m.particles.position[k]);
   for (std::size_t b = 0; b < st_.bonds(); ++b) st_.bondIntact[b] = m.bonds.status[b] == kBondIntact;
@@ -90,7 +90,7 @@ void CoupledTransport<T>::shrinkMechanics(Simulation<T>& sim) {
     m.bonds.restLength[b] = T(restLength0_[b] * s);
   }
   // Inertial masses stay as they are (the mechanics is quasi-static; docs/conversion.md).
-  sim.stateChanged();
+  sim.geometryChanged();
 }
 
 template <class T>
