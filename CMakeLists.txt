@@ -62,6 +62,7 @@ if(PELLETBPM_TESTS)
 endif()
 
 add_subdirectory(common)
+add_subdirectory(analysis)
 add_subdirectory(structure)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/solver/CMakeLists.txt)
   add_subdirectory(solver)

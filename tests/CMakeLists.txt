@@ -79,3 +79,6 @@ if(TARGET pbpm_coupling AND TARGET pbpm_solver_io)
   target_include_directories(test_area_provider PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
   gtest_discover_tests(test_area_provider PROPERTIES LABELS solver_io DISCOVERY_TIMEOUT 60)
 endif()
+
+# analysis/: fragments (header-only)
+pbpm_test(test_fragments analysis DEPS pbpm_fragments)

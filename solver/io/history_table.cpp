@@ -45,6 +45,8 @@ HistoryTable makeHistoryTable(std::size_t walls) {
   h.add("removed_particles", "1", true);
   h.add("max_particle_force", "N", false);
   h.add("max_particle_torque", "N m", false);
+  h.add("fragments", "1", true);
+  h.add("largest_fragment_fraction", "1", false);
   for (std::size_t w = 0; w < walls; ++w)
     for (const char* a : {"x", "y", "z"}) h.add("wall" + std::to_string(w) + "_force_" + a, "N", false);
   return h;

@@ -15,6 +15,7 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "common/sha256.h"
+#include "analysis/fragments.h"
 #include "solver/io/coupled.h"
 #include "solver/io/results_h5.h"
 #include "solver/io/run_thermal.h"
@@ -51,6 +52,24 @@ std::string stopReason(const RunConfig& c, const Simulation<T>& sim, CoupledTran
   return "";
 }
 
+// Fragments of the current state (analysis/fragments.h): components of the intact-bond graph,
+// weighted by the current particle masses (the transport's in coupled runs, else the mechanics').
+template <class T>
+Fragments fragmentsOf(const Simulation<T>& sim, CoupledTransport<T>* coupled) {
+  const State<T>& s = sim.state();
+  const ParticleArrays<T>& p = s.particles;
+  std::vector<double> mass(p.size());
+  if (coupled) {
+    const TransportState& t = *coupled->state();
+    for (std::size_t k = 0; k < p.size(); ++k) mass[k] = t.moisture[k] + t.biomass[k] + t.charMass[k];
+  } else {
+    for (std::size_t k = 0; k < p.size(); ++k) mass[k] = double(p.mass[k]);
+  }
+  return findFragments(
+      p.size(), s.bonds.pair, [&](std::size_t b) { return s.bonds.status[b] == kBondIntact; },
+      [&](std::size_t k) { return p.active(k); }, mass.data());
+}
+
 template <class T>
 void record(HistoryTable& h, Simulation<T>& sim, bool elastic, CoupledTransport<T>* coupled) {
   sim.syncToHost();
@@ -76,6 +95,8 @@ void record(HistoryTable& h, Simulation<T>& sim, bool elastic, CoupledTransport<
                              double(sim.removalEvents().size()),
                              maxF,
                              maxT};
+  const Fragments fr = fragmentsOf(sim, coupled);
+  row.insert(row.end(), {double(fr.count()), fr.largestFraction()});
   for (const Vec3d& f : sim.wallForces()) row.insert(row.end(), {f.x, f.y, f.z});
   if (coupled) coupled->appendRow(row);
   if (row.size() != h.columns.size()) throw std::logic_error("history row has the wrong number of columns");
@@ -179,7 +200,15 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
     addTransportColumns(history);
   }
   CoupledTransport<T>* const ct = coupled ? &*coupled : nullptr;
-  const auto fields = [&] { return ct ? ct->snapshotFields() : std::vector<FieldRef>{}; };
+  std::vector<double> fragmentField;  // the snapshot's per-particle fragment id (-1: removed)
+  const auto fields = [&] {
+    std::vector<FieldRef> f = ct ? ct->snapshotFields() : std::vector<FieldRef>{};
+    const Fragments fr = fragmentsOf(sim, ct);
+    fragmentField.resize(fr.id.size());
+    for (std::size_t k = 0; k < fr.id.size(); ++k) fragmentField[k] = fr.id[k] == kNoFragment ? -1.0 : double(fr.id[k]);
+    f.push_back({"fragment", "1", &fragmentField});
+    return f;
+  };
   const auto transportState = [&]() -> const TransportState* { return ct ? ct->state() : nullptr; };
   if (cp) {
     State<T> saved = convertState<T>(cp->state);  // float: exact (it was written from float)
@@ -212,7 +241,11 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   const OutputSettings& out = cfg.output;
   if (cp) {
     continueOutputs(out, sim.dt(), sim.stepCount(), sim.time(), history, *writer, opt.restart,
-                    ct ? CoupledTransport<T>::snapshotFieldNames() : std::vector<std::string>{});
+                    [&] {
+                      std::vector<std::string> n = ct ? CoupledTransport<T>::snapshotFieldNames() : std::vector<std::string>{};
+                      n.push_back("fragment");
+                      return n;
+                    }());
   } else {
     record(history, sim, elastic, ct);
     writer->snapshot(inDouble(sim.state(), buffer), fields());

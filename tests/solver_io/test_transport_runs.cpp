@@ -180,6 +180,10 @@ TEST(TransportRun, CoupledBlockShrinksUnderItsBondsAndRestartsBitwise) {
   };
   const double expected = std::cbrt(a.massRatio / 0.625);
   EXPECT_NEAR(extent(x1) / extent(x0), expected, 0.03 * expected);
+  // No bond broke: one fragment holding all the mass, and every particle's fragment id is 0.
+  EXPECT_EQ(h.read("/history/fragments").back(), 1.0);
+  EXPECT_DOUBLE_EQ(h.read("/history/largest_fragment_fraction").back(), 1.0);
+  for (const double id : h.read(h.lastSnapshot() + "/particles/fragment")) EXPECT_EQ(id, 0.0);
   // Every particle converted, so every one has its char onset (X_C >= 0.1) inside the run.
   const std::vector<double> onset = h.read(h.lastSnapshot() + "/particles/char_onset_time");
   ASSERT_EQ(onset.size(), x1.size() / 3);
