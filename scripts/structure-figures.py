@@ -40,9 +40,12 @@ def main(path, outdir):
 
     # History figure.
     fig, ax = plt.subplots(1, 3, figsize=(15, 4))
-    ax[0].plot(t, h["broken_bonds"] / nbonds * 100)
+    ax[0].plot(t, h["broken_bonds"] / nbonds * 100, label="broken bonds [%]")
+    if "largest_fragment_fraction" in h:
+        ax[0].plot(t, (1 - h["largest_fragment_fraction"]) * 100, label="mass off the largest fragment [%]")
+        ax[0].legend(fontsize=8)
     ax[0].set_xlabel("t [s]")
-    ax[0].set_ylabel("broken bonds [%]")
+    ax[0].set_ylabel("%")
     ax[0].grid(alpha=0.3)
     ax[1].plot(t, h["mass_ratio"])
     ax[1].set_xlabel("t [s]")
@@ -116,6 +119,9 @@ def main(path, outdir):
         stats["breakages_within_0.5s_after_char_onset"] = float(within.mean()) if len(ev_t) else 0.0
         stats["breakages_before_char_onset"] = float(before.mean()) if len(ev_t) else 0.0
         stats["median_delay_after_char_onset_s"] = float(np.median(dt[~before])) if (~before).any() else None
+    if "fragments" in h:
+        stats["final_fragments"] = int(h["fragments"][-1])
+        stats["final_largest_fragment_fraction"] = float(h["largest_fragment_fraction"][-1])
     d = h["surface_temperature"] - h["core_temperature"]
     stats["peak_surface_minus_core_K"] = float(d.max())
     stats["peak_at_s"] = float(t[int(d.argmax())])
