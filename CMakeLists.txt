@@ -62,7 +62,6 @@ if(PELLETBPM_TESTS)
 endif()
 
 add_subdirectory(common)
-add_subdirectory(analysis)
 add_subdirectory(structure)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/solver/CMakeLists.txt)
   add_subdirectory(solver)
@@ -72,6 +71,7 @@ endif()
 # readers and the .vdb files only with PELLETBPM_IMAGING.
 add_subdirectory(imaging)
 add_subdirectory(coupling)
+add_subdirectory(analysis)  # fragments (header-only, used by the result writers too), pore sizes
 # apps/: ct2bpm needs imaging; bpm-run only the solver (it builds on the GPU machine too)
 add_subdirectory(apps)
 if(PELLETBPM_TESTS)

@@ -2,3 +2,9 @@
 # dependency-free, so bpm-run's result writers use it as well.
 add_library(pbpm_fragments INTERFACE)
 target_include_directories(pbpm_fragments INTERFACE ${PROJECT_SOURCE_DIR})
+
+# Distance transform, local thickness and pore sizes on the imaging core's bit masks.
+if(TARGET pbpm_imaging_base)
+  add_library(pbpm_analysis STATIC distance.cpp)
+  target_link_libraries(pbpm_analysis PUBLIC pbpm_imaging_base pbpm_fragments TBB::tbb)
+endif()

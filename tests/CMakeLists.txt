@@ -82,3 +82,4 @@ endif()
 
 # analysis/: fragments (header-only)
 pbpm_test(test_fragments analysis DEPS pbpm_fragments)
+pbpm_test(test_distance analysis DEPS pbpm_analysis)
