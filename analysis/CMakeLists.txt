@@ -4,7 +4,7 @@ add_library(pbpm_fragments INTERFACE)
 target_include_directories(pbpm_fragments INTERFACE ${PROJECT_SOURCE_DIR})
 
 # Distance transform, local thickness and pore sizes on the imaging core's bit masks.
-if(TARGET pbpm_imaging_base)
-  add_library(pbpm_analysis STATIC distance.cpp)
-  target_link_libraries(pbpm_analysis PUBLIC pbpm_imaging_base pbpm_fragments TBB::tbb)
+if(TARGET pbpm_morphology)
+  add_library(pbpm_analysis STATIC distance.cpp porosity.cpp)
+  target_link_libraries(pbpm_analysis PUBLIC pbpm_imaging_base pbpm_fragments TBB::tbb PRIVATE pbpm_morphology)
 endif()
