@@ -8,3 +8,7 @@ if(TARGET pbpm_morphology)
   add_library(pbpm_analysis STATIC distance.cpp porosity.cpp)
   target_link_libraries(pbpm_analysis PUBLIC pbpm_imaging_base pbpm_fragments TBB::tbb PRIVATE pbpm_morphology)
 endif()
+
+# The simulated state porecompare voxelizes (structure.h5 or a results snapshot).
+add_library(pbpm_model_state STATIC model_state.cpp)
+target_link_libraries(pbpm_model_state PUBLIC pelletbpm_common PRIVATE pbpm_structure_io)

@@ -1,0 +1,29 @@
+#pragma once
+// The simulated state that porecompare voxelizes: a structure.h5 (ct2bpm build) or one snapshot of
+// a results.h5 (bpm-run; docs/results.md): particle centres, radii, internal porosity phi (Eq. 33;
+// 0 for a structure), the bonds and whether each is intact. The results-file reader shared by
+// porecompare and its tests.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pbpm {
+
+struct ModelState {
+  std::vector<double> position;        // N x 3, m
+  std::vector<double> radius;          // N, m
+  std::vector<double> porosity;        // N (zeros without the field)
+  std::vector<std::int64_t> pair;      // M x 2
+  std::vector<double> bondRadius;      // M, m
+  std::vector<std::uint8_t> intact;    // M
+  double time = 0;                     // s (snapshot time; 0 for a structure)
+  std::string snapshot;                // "000012" or "" for a structure
+  double voxelSize = 0;                // m, the structure's voxel size (0 if not recorded)
+};
+
+// Throws InputError naming the file and dataset when something is missing or malformed.
+ModelState readStructureState(const std::string& path);
+// snapshot: "last" or a number (the NNNNNN of /snapshots/NNNNNN).
+ModelState readResultsState(const std::string& path, const std::string& snapshot);
+
+}  // namespace pbpm

@@ -1,0 +1,179 @@
+// porecompare: voxelizes a simulated state (structure.h5 or a results snapshot; Eqs. 6-11 at the
+// CT's voxel size and frame) and compares its porosity and pores with the CT (Sect. 3.3, Figs. 6
+// and 8): global and open porosity inside the pellet hull, with the particles' internal porosity,
+// Dice of the pore masks, radial and axial profiles, and pore-size distributions by local thickness.
+// Writes DIR/metrics.json (docs/porecompare.md lists every key).
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "analysis/distance.h"
+#include "analysis/model_state.h"
+#include "analysis/porosity.h"
+#include "apps/common/app_main.h"
+#include "apps/ct2bpm/commands.h"
+#include "apps/ct2bpm/report.h"
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "common/sha256.h"
+#include "imaging/ct_io.h"
+#include "imaging/morphology.h"
+#include "imaging/voxelize.h"
+
+namespace pbpm::app {
+GlobalOptions gGlobal;
+}
+
+namespace {
+
+using namespace pbpm;
+using app::Json;
+
+double since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+Json profileJson(const Profile& p) {
+  Json j;
+  j["centre_m"] = p.centre;
+  std::vector<Json> v;
+  for (const double x : p.porosity) v.push_back(std::isfinite(x) ? Json(x) : Json(nullptr));
+  j["porosity"] = v;
+  j["hull_voxels"] = p.hullVoxels;
+  return j;
+}
+
+Json sizesJson(const PoreSizes& s) {
+  Json j;
+  j["voxels"] = s.voxels;
+  j["mean_m"] = s.mean;
+  j["d10_m"] = s.d10;
+  j["d50_m"] = s.d50;
+  j["median_m"] = s.d50;
+  j["d90_m"] = s.d90;
+  j["bin_edges_m"] = s.binEdges;
+  j["volume_fraction"] = s.volumeFraction;
+  return j;
+}
+
+// Pores inside the hull: hull & ~solid.
+BitMask poresIn(const BitMask& solid, const BitMask& hull) {
+  BitMask p = hull;
+  andNotInPlace(p, solid);
+  return p;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{"porecompare: voxelize a simulated pellet and compare its porosity and pores with the CT"};
+  app::MaskSource src;
+  src.addOptions(cli, true);
+  std::string structure, results, snapshot = "last", out, hullClosing = "500um", probe = "100um";
+  int radialBins = 30, axialBins = 60;
+  cli.add_option("--structure", structure, "structure.h5 (ct2bpm build): the raw state");
+  cli.add_option("--results", results, "results.h5 (bpm-run): a snapshot of the simulated state");
+  cli.add_option("--snapshot", snapshot, "with --results: 'last' or the snapshot number (default last)");
+  cli.add_option("--out", out, "output folder (metrics.json)")->required();
+  cli.add_option("--hull-closing", hullClosing, "ball diameter that closes the pellet hull (default 500um)");
+  cli.add_option("--probe", probe, "bed-material probe of the open porosity, Sect. 2.5.2 (default 100um)");
+  cli.add_option("--radial-bins", radialBins, "radial profile bins (default 30)")->check(CLI::Range(1, 100000));
+  cli.add_option("--axial-bins", axialBins, "axial profile bins (default 60)")->check(CLI::Range(1, 100000));
+  cli.add_flag("-q,--quiet", app::gGlobal.quiet, "no progress output, no JSON on stdout");
+  cli.add_option("--threads", app::gGlobal.threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  int rc = kExitOk;
+  if (!app::parseCommandLine(cli, argc, argv, rc)) return rc;
+  const auto threads = app::limitThreads(app::gGlobal.threads);
+  return app::runProgram("porecompare", [&] {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (structure.empty() == results.empty())
+      throw InputError("give exactly one of --structure (a ct2bpm structure) and --results (a bpm-run results file)");
+    const double hullD = parseLength(hullClosing, "--hull-closing"), probeD = parseLength(probe, "--probe");
+    if (!(hullD > 0) || !(probeD > 0)) throw InputError("--hull-closing and --probe: expected positive lengths");
+    const std::filesystem::path dir(out);
+    if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
+      throw InputError("--out '" + out + "': exists and is not a folder");
+    std::filesystem::create_directories(dir);
+    requireWritableParent(dir / "metrics.json", "--out");
+
+    // The CT side.
+    app::MaskSource::Result ct = src.load();
+    const GridGeometry& g = ct.solid.geom;
+    const std::string modelFile = structure.empty() ? results : structure;
+    const ModelState m = structure.empty() ? readResultsState(results, snapshot) : readStructureState(structure);
+    if (m.voxelSize > 0 && std::fabs(m.voxelSize / g.voxel_size - 1) > 1e-6)
+      throw InputError(modelFile + ": voxel_size " + std::to_string(m.voxelSize) + " m differs from the CT's " +
+                       std::to_string(g.voxel_size) + " m; expected the CT the structure was built from (or --voxel-size)");
+    // The model voxelized on the CT's grid (intact bonds only).
+    std::vector<std::int64_t> pair;
+    std::vector<double> bondRadius;
+    for (std::size_t b = 0; b < m.intact.size(); ++b)
+      if (m.intact[b]) pair.push_back(m.pair[2 * b]), pair.push_back(m.pair[2 * b + 1]), bondRadius.push_back(m.bondRadius[b]);
+    const ParticlesView pv{m.position.data(), m.radius.data(), m.radius.size()};
+    const BondsView bv{pair.data(), bondRadius.data(), bondRadius.size()};
+    Voxelization v = voxelize(g, pv, bv, nullptr);
+    BitMask model = std::move(v.particle);
+    orInPlace(model, v.bond);
+    const double tVox = since(t0);
+
+    const BitMask hull = closedObject(ct.solid, hullD);
+    std::size_t overlap = 0;
+    for (std::size_t w = 0; w < hull.words.size(); ++w) overlap += std::popcount(hull.words[w] & model.words[w]);
+    if (!overlap)
+      throw InputError(modelFile + ": its voxelized particles do not overlap the CT's pellet hull; expected the same "
+                       "frame (the structure built from this CT)");
+    const PorosityResult pc = porosity(ct.solid, hull, closedObject(ct.solid, probeD), radialBins, axialBins);
+    const PorosityResult pm = porosity(model, hull, closedObject(model, probeD), radialBins, axialBins);
+    // Particles' internal porosity (Eq. 33) as pore volume: phi_i times the particle's sphere volume
+    // for the particles whose centre lies in the hull.
+    const double h = g.voxel_size, h3 = h * h * h;
+    double internal = 0;
+    for (std::size_t k = 0; k < m.radius.size(); ++k) {
+      const int i = int(std::lround((m.position[3 * k] - g.origin[0]) / h)),
+                j = int(std::lround((m.position[3 * k + 1] - g.origin[1]) / h)),
+                l = int(std::lround((m.position[3 * k + 2] - g.origin[2]) / h));
+      if (i < 0 || j < 0 || l < 0 || i >= g.dims[0] || j >= g.dims[1] || l >= g.dims[2] || !hull.get(i, j, l)) continue;
+      internal += m.porosity[k] * 4.0 / 3.0 * M_PI * m.radius[k] * m.radius[k] * m.radius[k] / h3;
+    }
+    const BitMask poreCt = poresIn(ct.solid, hull), poreModel = poresIn(model, hull);
+    const double d = dice(poreCt, poreModel, hull);
+    const double tPorosity = since(t0) - tVox;
+    const PoreSizes sc = poreSizes(localThickness(poreCt, squaredDistance(poreCt)), h);
+    const PoreSizes sm = poreSizes(localThickness(poreModel, squaredDistance(poreModel)), h);
+    const double tSizes = since(t0) - tVox - tPorosity;
+
+    Json j;
+    j["program"] = "porecompare";
+    j["ct"] = ct.source;
+    j["ct_sha256"] = src.ct.empty() ? std::string() : (std::filesystem::is_regular_file(src.ct) ? sha256File(src.ct) : std::string());
+    j["model"] = modelFile;
+    j["model_sha256"] = sha256File(modelFile);
+    j["snapshot"] = m.snapshot;
+    j["snapshot_time_s"] = m.time;
+    j["voxel_size_m"] = h;
+    j["dims"] = g.dims;
+    j["hull_closing_m"] = hullD;
+    j["probe_m"] = probeD;
+    j["hull_voxels"] = pc.hullVoxels;
+    j["porosity_ct"] = pc.porosity;
+    j["porosity_model"] = pm.porosity;
+    j["porosity_model_with_particle_porosity"] =
+        std::min(1.0, (double(pm.poreVoxels) + internal) / double(pm.hullVoxels));
+    j["open_porosity_ct"] = pc.openPorosity;
+    j["open_porosity_model"] = pm.openPorosity;
+    j["dice_pores"] = d;
+    j["pore_sizes_ct"] = sizesJson(sc);
+    j["pore_sizes_model"] = sizesJson(sm);
+    j["radial_profile_ct"] = profileJson(pc.radial);
+    j["radial_profile_model"] = profileJson(pm.radial);
+    j["axial_profile_ct"] = profileJson(pc.axial);
+    j["axial_profile_model"] = profileJson(pm.axial);
+    j["axis_xy_m"] = {pc.axisX, pc.axisY};
+    j["seconds"] = {{"load_and_voxelize", tVox}, {"porosity", tPorosity}, {"pore_sizes", tSizes}, {"total", since(t0)}};
+    app::emitReport(j, (dir / "metrics.json").string());
+    return kExitOk;
+  });
+}
