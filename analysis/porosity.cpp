@@ -1,5 +1,6 @@
 #include "analysis/porosity.h"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <limits>
@@ -7,6 +8,8 @@
 
 #include "imaging/morphology.h"
 #include "imaging/surface.h"
+
+#include <tbb/parallel_for.h>
 
 namespace pbpm {
 
@@ -29,37 +32,57 @@ PorosityResult porosity(const BitMask& solid, const BitMask& hull, const BitMask
   requireSame(solid, hull, "porosity");
   requireSame(solid, probeClosed, "porosity");
   const GridGeometry& g = solid.geom;
+  const int nz = g.dims[2];
   PorosityResult r;
-  // Hull centroid (x, y) and its largest radius from that axis; z range.
-  double sx = 0, sy = 0;
-  int zlo = g.dims[2], zhi = -1;
-  for (int z = 0; z < g.dims[2]; ++z)
+  // Per slice (TBB over z, summed in z order: deterministic): hull voxels and their x, y sums.
+  std::vector<double> sx(nz, 0), sy(nz, 0), rmaxZ(nz, 0);
+  std::vector<std::size_t> cnt(nz, 0);
+  tbb::parallel_for(0, nz, [&](int z) {
     for (int y = 0; y < g.dims[1]; ++y)
       for (int x = 0; x < g.dims[0]; ++x)
-        if (hull.get(x, y, z)) sx += x, sy += y, ++r.hullVoxels, zlo = std::min(zlo, z), zhi = std::max(zhi, z);
+        if (hull.get(x, y, z)) sx[z] += x, sy[z] += y, ++cnt[z];
+  });
+  double SX = 0, SY = 0;
+  int zlo = nz, zhi = -1;
+  for (int z = 0; z < nz; ++z) {
+    SX += sx[z], SY += sy[z], r.hullVoxels += cnt[z];
+    if (cnt[z]) zlo = std::min(zlo, z), zhi = std::max(zhi, z);
+  }
   if (!r.hullVoxels) throw std::invalid_argument("porosity: the hull is empty");
-  const double cx = sx / double(r.hullVoxels), cy = sy / double(r.hullVoxels);
+  const double cx = SX / double(r.hullVoxels), cy = SY / double(r.hullVoxels);
   r.axisX = g.origin[0] + cx * g.voxel_size, r.axisY = g.origin[1] + cy * g.voxel_size;
-  double rmax = 0;
-  for (int z = 0; z < g.dims[2]; ++z)
+  tbb::parallel_for(0, nz, [&](int z) {
     for (int y = 0; y < g.dims[1]; ++y)
       for (int x = 0; x < g.dims[0]; ++x)
-        if (hull.get(x, y, z)) rmax = std::max(rmax, std::hypot(x - cx, y - cy));
-  rmax += 0.5;
-  const int nz = zhi - zlo + 1;
-  std::vector<std::size_t> rh(radialBins, 0), rp(radialBins, 0), ah(axialBins, 0), ap(axialBins, 0);
-  for (int z = 0; z < g.dims[2]; ++z)
+        if (hull.get(x, y, z)) rmaxZ[z] = std::max(rmaxZ[z], std::hypot(x - cx, y - cy));
+  });
+  const double rmax = *std::max_element(rmaxZ.begin(), rmaxZ.end()) + 0.5;
+  const int span = zhi - zlo + 1;
+  // Radial bins per slice; axial bins from the slices.
+  std::vector<std::size_t> rhZ(std::size_t(nz) * radialBins, 0), rpZ(std::size_t(nz) * radialBins, 0), poreZ(nz, 0),
+      openZ(nz, 0);
+  tbb::parallel_for(0, nz, [&](int z) {
+    std::size_t* rh = &rhZ[std::size_t(z) * radialBins];
+    std::size_t* rp = &rpZ[std::size_t(z) * radialBins];
     for (int y = 0; y < g.dims[1]; ++y)
       for (int x = 0; x < g.dims[0]; ++x) {
         if (!hull.get(x, y, z)) continue;
         const bool pore = !solid.get(x, y, z);
-        r.poreVoxels += pore;
-        r.openPoreVoxels += pore && !probeClosed.get(x, y, z);
+        poreZ[z] += pore;
+        openZ[z] += pore && !probeClosed.get(x, y, z);
         const int rb = std::min(radialBins - 1, int(std::hypot(x - cx, y - cy) / rmax * radialBins));
-        const int ab = std::min(axialBins - 1, int(double(z - zlo) / nz * axialBins));
-        ++rh[rb], ++ah[ab];
-        rp[rb] += pore, ap[ab] += pore;
+        ++rh[rb];
+        rp[rb] += pore;
       }
+  });
+  std::vector<std::size_t> rh(radialBins, 0), rp(radialBins, 0), ah(axialBins, 0), ap(axialBins, 0);
+  for (int z = 0; z < nz; ++z) {
+    r.poreVoxels += poreZ[z], r.openPoreVoxels += openZ[z];
+    for (int b = 0; b < radialBins; ++b) rh[b] += rhZ[std::size_t(z) * radialBins + b], rp[b] += rpZ[std::size_t(z) * radialBins + b];
+    if (!cnt[z]) continue;
+    const int ab = std::min(axialBins - 1, int(double(z - zlo) / span * axialBins));
+    ah[ab] += cnt[z], ap[ab] += poreZ[z];
+  }
   r.porosity = double(r.poreVoxels) / double(r.hullVoxels);
   r.openPorosity = double(r.openPoreVoxels) / double(r.hullVoxels);
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -69,7 +92,7 @@ PorosityResult porosity(const BitMask& solid, const BitMask& hull, const BitMask
     r.radial.hullVoxels.push_back(rh[b]);
   }
   for (int b = 0; b < axialBins; ++b) {
-    r.axial.centre.push_back(g.origin[2] + (zlo + (b + 0.5) * nz / axialBins - 0.5) * g.voxel_size);
+    r.axial.centre.push_back(g.origin[2] + (zlo + (b + 0.5) * span / axialBins - 0.5) * g.voxel_size);
     r.axial.porosity.push_back(ah[b] ? double(ap[b]) / double(ah[b]) : nan);
     r.axial.hullVoxels.push_back(ah[b]);
   }

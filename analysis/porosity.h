@@ -1,9 +1,9 @@
 #pragma once
 // Porosity of a pellet in the paper's sense (Sect. 3.3, Fig. 6/8; docs/porecompare.md): pores are
 // the voxels that are not solid, counted inside the pellet's hull.
-//  - hull: the solid closed by a large ball with the steps of Sect. 2.5.2 (dilation, flood fill of
-//    the outside from the domain boundary, erosion; imaging/surface.h): everything the ball cannot
-//    enter from outside, pores narrower than the ball included.
+//  - hull: given by the caller; porecompare takes the hull ct2bpm packs the particles into
+//    (structure/hull.h: the CT solid closed by a 500 um ball on a 2-voxel grid), so that model and
+//    CT are counted in the same pellet volume.
 //  - open pores: pore voxels inside the hull that the bed-material probe of Sect. 2.5.2 (100 um)
 //    reaches from outside: the hull minus the object closed with that probe.
 // Profiles are porosities in radial shells around the pellet axis (z, through the hull's centroid)
@@ -15,7 +15,8 @@
 
 namespace pbpm {
 
-// The object of Sect. 2.5.2's closing of `solid` with a ball of `diameter` (m), on solid's grid.
+// The object of Sect. 2.5.2's closing of `solid` with a ball of `diameter` (m), on solid's grid
+// (imaging/surface.h: dilation, flood fill of the outside from the padded boundary, erosion).
 BitMask closedObject(const BitMask& solid, double diameter);
 
 struct Profile {

@@ -22,6 +22,7 @@
 #include "imaging/ct_io.h"
 #include "imaging/morphology.h"
 #include "imaging/voxelize.h"
+#include "structure/hull.h"
 
 namespace pbpm::app {
 GlobalOptions gGlobal;
@@ -78,7 +79,8 @@ int main(int argc, char** argv) {
   cli.add_option("--results", results, "results.h5 (bpm-run): a snapshot of the simulated state");
   cli.add_option("--snapshot", snapshot, "with --results: 'last' or the snapshot number (default last)");
   cli.add_option("--out", out, "output folder (metrics.json)")->required();
-  cli.add_option("--hull-closing", hullClosing, "ball diameter that closes the pellet hull (default 500um)");
+  cli.add_option("--hull-closing", hullClosing,
+                 "ball diameter that closes the pellet hull, as ct2bpm build's hull.closing_diameter (default 500um)");
   cli.add_option("--probe", probe, "bed-material probe of the open porosity, Sect. 2.5.2 (default 100um)");
   cli.add_option("--radial-bins", radialBins, "radial profile bins (default 30)")->check(CLI::Range(1, 100000));
   cli.add_option("--axial-bins", axialBins, "axial profile bins (default 60)")->check(CLI::Range(1, 100000));
@@ -119,14 +121,22 @@ int main(int argc, char** argv) {
     orInPlace(model, v.bond);
     const double tVox = since(t0);
 
-    const BitMask hull = closedObject(ct.solid, hullD);
+    auto tk = std::chrono::steady_clock::now();
+    HullParams hp;
+    hp.closingDiameter = hullD;
+    validate(hp);
+    const BitMask hull = Hull::make(ct.solid, hp, nullptr).mask(g, nullptr);
+    const double tHull = since(tk);
     std::size_t overlap = 0;
     for (std::size_t w = 0; w < hull.words.size(); ++w) overlap += std::popcount(hull.words[w] & model.words[w]);
     if (!overlap)
       throw InputError(modelFile + ": its voxelized particles do not overlap the CT's pellet hull; expected the same "
                        "frame (the structure built from this CT)");
-    const PorosityResult pc = porosity(ct.solid, hull, closedObject(ct.solid, probeD), radialBins, axialBins);
-    const PorosityResult pm = porosity(model, hull, closedObject(model, probeD), radialBins, axialBins);
+    tk = std::chrono::steady_clock::now();
+    const BitMask probeCt = closedObject(ct.solid, probeD), probeModel = closedObject(model, probeD);
+    const double tProbe = since(tk);
+    const PorosityResult pc = porosity(ct.solid, hull, probeCt, radialBins, axialBins);
+    const PorosityResult pm = porosity(model, hull, probeModel, radialBins, axialBins);
     // Particles' internal porosity (Eq. 33) as pore volume: phi_i times the particle's sphere volume
     // for the particles whose centre lies in the hull.
     const double h = g.voxel_size, h3 = h * h * h;
@@ -172,7 +182,7 @@ int main(int argc, char** argv) {
     j["axial_profile_ct"] = profileJson(pc.axial);
     j["axial_profile_model"] = profileJson(pm.axial);
     j["axis_xy_m"] = {pc.axisX, pc.axisY};
-    j["seconds"] = {{"load_and_voxelize", tVox}, {"porosity", tPorosity}, {"pore_sizes", tSizes}, {"total", since(t0)}};
+    j["seconds"] = {{"load_and_voxelize", tVox}, {"porosity", tPorosity}, {"hull_closing", tHull}, {"probe_closings", tProbe}, {"pore_sizes", tSizes}, {"total", since(t0)}};
     app::emitReport(j, (dir / "metrics.json").string());
     return kExitOk;
   });

@@ -6,6 +6,7 @@
 
 #include "analysis/porosity.h"
 
+
 namespace pbpm {
 namespace {
 
