@@ -2,16 +2,18 @@
 # The main job on the built-in default data: pellet phantom -> CT volume file -> solid mask (.vdb)
 # -> external surface (Sect. 2.5.2) -> bonded-particle structure (Sect. 2.2.2, structure.h5 + .xdmf)
 # -> the first 0.4 ms of a radial compression with bpm-run (data/scenes/demo-compression.toml;
-# results.h5 + .xdmf + history.csv). Usage: scripts/run-demo.sh [BUILD_DIR] [OUT_DIR] [--sample]
-# (later issues extend it with the devolatilization run and the comparison).
+# results.h5 + .xdmf + history.csv) -> porecompare of the structure against the CT mask
+# (compare/metrics.json). Usage: scripts/run-demo.sh [BUILD_DIR] [OUT_DIR] [--sample]
+# (later issues extend it with the devolatilization run and the HTML report).
 set -euo pipefail
 build=${1:-build/release}
 out=${2:-out/demo}
 size=${3:-}
 bin="$build/apps/ct2bpm"
 run="$build/apps/bpm-run"
+cmp="$build/apps/porecompare"
 here=$(cd "$(dirname "$0")/.." && pwd)
-for b in "$bin" "$run"; do
+for b in "$bin" "$run" "$cmp"; do
   [ -x "$b" ] || { echo "run-demo: $b not found; build first (see README)" >&2; exit 2; }
 done
 mkdir -p "$out"
@@ -23,6 +25,8 @@ echo "run-demo: building the bonded-particle structure (about 2 min on 2 cores f
 echo "run-demo: compressing it for 0.4 ms of simulated time (about 1.5 min on 2 cores for the full pellet)" >&2
 "$run" --scene "$here/data/scenes/demo-compression.toml" --structure "$out/structure.h5" --out "$out/results.h5" \
   > "$out/results.txt"
+echo "run-demo: comparing the structure's porosity and pores with the CT (about 2 min on 2 cores for the full pellet)" >&2
+"$cmp" -q --mask "$out/mask.vdb" --structure "$out/structure.h5" --out "$out/compare"
 echo "run-demo: results in $out:"
 ls -l "$out"
 python3 - "$out" <<'PY' 2>/dev/null || cat "$out/surface.json"
@@ -40,5 +44,9 @@ h = list(csv.DictReader(open(f"{d}/results.history.csv")))
 f = max(abs(float(r["wall1_force_x [N]"])) for r in h)
 print(f"solver:  {len(h)} history rows to t = {float(h[-1]['time [s]'])*1e3:.2f} ms, peak platen force {f:.3g} N, "
       f"{h[-1]['broken_bonds [1]']} broken bonds")
+c = json.load(open(f"{d}/compare/metrics.json"))
+print(f"compare: porosity in the hull CT {c['porosity_ct']:.4f} / model {c['porosity_model']:.4f}, open "
+      f"{c['open_porosity_ct']:.4f} / {c['open_porosity_model']:.4f}, Dice of the pores {c['dice_pores']:.3f}, "
+      f"median pore diameter {c['pore_sizes_ct']['d50_m']*1e6:.0f} / {c['pore_sizes_model']['d50_m']*1e6:.0f} um")
 print(open(f"{d}/results.txt").read().strip())
 PY

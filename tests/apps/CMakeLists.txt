@@ -23,3 +23,10 @@ if(TARGET ct2bpm)
   set_tests_properties(Apps.run_demo_sample PROPERTIES LABELS apps TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "solver:  [0-9]+ history rows")
 endif()
+# porecompare end to end and its bad input.
+if(TARGET porecompare AND TARGET bpm-run)
+  add_test(NAME Apps.porecompare
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/porecompare.sh $<TARGET_FILE:ct2bpm> $<TARGET_FILE:bpm-run>
+                   $<TARGET_FILE:porecompare> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/porecompare)
+  set_tests_properties(Apps.porecompare PROPERTIES LABELS "apps;analysis" TIMEOUT 300)
+endif()

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# porecompare end to end on the phantom sample (structure and a results snapshot), the metrics'
+# contract, the raw structure's porosity = ct2bpm's own count in the same hull, and bad input ->
+# exit 2 with the file / option named and no metrics.json left behind.
+set -uo pipefail
+ct2bpm=$1; bpmrun=$2; pc=$3; src=$4; dir=$5
+rm -rf "$dir"; mkdir -p "$dir"
+fail=0
+"$ct2bpm" -q mask --sample --out "$dir/mask.vdb" || { echo "FAIL: mask"; exit 1; }
+"$ct2bpm" -q build --mask "$dir/mask.vdb" --packing.max_iterations 4000 --out "$dir/s.h5" --json "$dir/s.json" ||
+  { echo "FAIL: build"; exit 1; }
+sed -e 's/^end_time = .*/end_time = 2e-5/' "$src/data/scenes/demo-compression.toml" > "$dir/scene.toml"
+"$bpmrun" -q --scene "$dir/scene.toml" --structure "$dir/s.h5" --out "$dir/r.h5" > /dev/null || { echo "FAIL: bpm-run"; exit 1; }
+"$pc" -q --mask "$dir/mask.vdb" --structure "$dir/s.h5" --out "$dir/a" || { echo "FAIL: porecompare --structure"; fail=1; }
+"$pc" -q --mask "$dir/mask.vdb" --results "$dir/r.h5" --snapshot 0 --out "$dir/b" || { echo "FAIL: porecompare --results"; fail=1; }
+python3 - "$dir" <<'PY' || fail=1
+import json, sys
+d = sys.argv[1]
+a, b, s = (json.load(open(f)) for f in (f"{d}/a/metrics.json", f"{d}/b/metrics.json", f"{d}/s.json"))
+keys = ["porosity_ct", "porosity_model", "porosity_model_with_particle_porosity", "open_porosity_ct",
+        "open_porosity_model", "dice_pores"]
+for m in (a, b):
+    for k in keys:
+        assert 0 <= m[k] <= 1, (k, m[k])
+    assert m["open_porosity_ct"] <= m["porosity_ct"] and m["open_porosity_model"] <= m["porosity_model"]
+    for side in ("ct", "model"):
+        p = m[f"pore_sizes_{side}"]
+        assert p["voxels"] > 0 and 0 < p["d10_m"] <= p["d50_m"] <= p["d90_m"], p
+        assert abs(sum(p["volume_fraction"]) - 1) < 1e-9
+    assert len(m["ct_sha256"]) in (0, 64) and len(m["model_sha256"]) == 64
+# The raw structure in ct2bpm's hull: the same count as ct2bpm's own (porosity_in_hull.structure).
+assert abs(a["porosity_model"] - s["porosity_in_hull"]["structure"]) < 1e-9, (a["porosity_model"], s["porosity_in_hull"])
+# Snapshot 0 of a run is the structure (no particle porosity yet): the same numbers.
+for k in keys:
+    assert abs(a[k] - b[k]) < 1e-12, (k, a[k], b[k])
+print("porecompare: structure and snapshot agree; porosity CT %.4f model %.4f" % (a["porosity_ct"], a["porosity_model"]))
+PY
+expect2() {  # expect2 "text the message must contain" ... -- args...
+  local wants=()
+  while [ "$1" != "--" ]; do wants+=("$1"); shift; done; shift
+  "$pc" -q "$@" > "$dir/out.txt" 2> "$dir/err.txt"; local rc=$?
+  if [ $rc -ne 2 ]; then echo "FAIL (rc=$rc, expected 2): $*"; cat "$dir/err.txt"; fail=1; return; fi
+  for w in "${wants[@]}"; do
+    if ! grep -qF -- "$w" "$dir/err.txt"; then echo "FAIL (message lacks '$w'): $*"; cat "$dir/err.txt"; fail=1; fi
+  done
+}
+expect2 "--structure" "--results" -- --mask "$dir/mask.vdb" --out "$dir/x"
+expect2 "exactly one" -- --mask "$dir/mask.vdb" --structure "$dir/s.h5" --results "$dir/r.h5" --out "$dir/x"
+expect2 "missing.h5" -- --mask "$dir/mask.vdb" --results "$dir/missing.h5" --out "$dir/x"
+expect2 "--snapshot 99" "snapshots" -- --mask "$dir/mask.vdb" --results "$dir/r.h5" --snapshot 99 --out "$dir/x"
+expect2 "--snapshot" "'last'" -- --mask "$dir/mask.vdb" --results "$dir/r.h5" --snapshot first --out "$dir/x"
+expect2 "s.h5" "voxel_size" -- --cylinder 1mm,2mm --voxel-size 30um --structure "$dir/s.h5" --out "$dir/x"
+: > "$dir/afile"
+expect2 "--out" "not a folder" -- --mask "$dir/mask.vdb" --structure "$dir/s.h5" --out "$dir/afile"
+[ -e "$dir/x/metrics.json" ] && { echo "FAIL: metrics.json left behind by a failed run"; fail=1; }
+[ $fail -eq 0 ] && echo "porecompare: all cases pass"
+exit $fail
