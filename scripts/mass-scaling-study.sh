@@ -18,7 +18,7 @@ mkdir -p "$out"
 [ -f "$out/small.h5" ] || "$build/apps/ct2bpm" -q build --cylinder 1mm,1mm --voxel-size 12um --seed 1 --out "$out/small.h5"
 for f in "${scalings[@]}"; do
   sed -e "s/^mass_scaling = .*/mass_scaling = $f/" -e "s/^end_time = .*/end_time = $end/" \
-      -e "s/^surface_update_broken_bonds = .*/surface_update_broken_bonds = 0/" \
+      -e "s/^surface_update_broken_fraction = .*/surface_update_broken_fraction = 0.0/" \
       -e "s/^surface_update_interval = .*/surface_update_interval = 0.0/" \
       -e "s/^history_every_time = .*/history_every_time = 0.01/" -e "s/^snapshot_every_time = .*/snapshot_every_time = 0.0/" \
       "$here/data/scenes/devol-structure-1173K.toml" > "$out/scene-$f.toml"
