@@ -12,3 +12,7 @@ endif()
 # The simulated state porecompare voxelizes (structure.h5 or a results snapshot).
 add_library(pbpm_model_state STATIC model_state.cpp)
 target_link_libraries(pbpm_model_state PUBLIC pelletbpm_common PRIVATE pbpm_structure_io)
+
+# The HTML report's pieces (inline SVG plots, embedded PNG): no dependencies.
+add_library(pbpm_report STATIC report.cpp)
+target_include_directories(pbpm_report PUBLIC ${PROJECT_SOURCE_DIR})

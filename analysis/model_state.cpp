@@ -105,4 +105,26 @@ ModelState readResultsState(const std::string& path, const std::string& snapshot
   }
 }
 
+std::vector<std::pair<std::string, std::vector<double>>> readHistory(const std::string& path,
+                                                                     const std::vector<std::string>& names) {
+  H5::Exception::dontPrint();
+  std::vector<std::pair<std::string, std::vector<double>>> out;
+  try {
+    H5::H5File f(path, H5F_ACC_RDONLY);
+    for (const std::string& n : names) {
+      const std::string d = "/history/" + n;
+      if (!exists(f, d)) continue;
+      H5::DataSet ds = f.openDataSet(d);
+      hsize_t len = 0;
+      ds.getSpace().getSimpleExtentDims(&len);
+      std::vector<double> v(len);
+      if (len) ds.read(v.data(), H5::PredType::NATIVE_DOUBLE);
+      out.emplace_back(n, std::move(v));
+    }
+  } catch (const H5::Exception& e) {
+    throw InputError(path + ": cannot read /history (" + e.getDetailMsg() + ")");
+  }
+  return out;
+}
+
 }  // namespace pbpm

@@ -21,6 +21,10 @@ struct ModelState {
   double voxelSize = 0;                // m, the structure's voxel size (0 if not recorded)
 };
 
+// The /history columns of a results file that exist among `names` (name -> values).
+std::vector<std::pair<std::string, std::vector<double>>> readHistory(const std::string& path,
+                                                                     const std::vector<std::string>& names);
+
 // Throws InputError naming the file and dataset when something is missing or malformed.
 ModelState readStructureState(const std::string& path);
 // snapshot: "last" or a number (the NNNNNN of /snapshots/NNNNNN).

@@ -25,6 +25,6 @@ endif()
 # porecompare: model vs CT porosity and pores (analysis/); reads CT volumes like ct2bpm.
 if(PELLETBPM_IMAGING AND TARGET pbpm_analysis AND TARGET pbpm_model_state)
   add_executable(porecompare porecompare/main.cpp ct2bpm/mask_source.cpp ct2bpm/report.cpp)
-  target_link_libraries(porecompare PRIVATE pbpm_analysis pbpm_model_state pbpm_structure_gen pelletbpm_imaging
+  target_link_libraries(porecompare PRIVATE pbpm_analysis pbpm_model_state pbpm_report pbpm_structure_gen pelletbpm_imaging
                         CLI11::CLI11 nlohmann_json::nlohmann_json)
 endif()

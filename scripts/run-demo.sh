@@ -3,7 +3,7 @@
 # -> external surface (Sect. 2.5.2) -> bonded-particle structure (Sect. 2.2.2, structure.h5 + .xdmf)
 # -> the first 0.4 ms of a radial compression with bpm-run (data/scenes/demo-compression.toml;
 # results.h5 + .xdmf + history.csv) -> porecompare of the structure against the CT mask
-# (compare/metrics.json). Usage: scripts/run-demo.sh [BUILD_DIR] [OUT_DIR] [--sample]
+# (compare/metrics.json + compare/report.html). Usage: scripts/run-demo.sh [BUILD_DIR] [OUT_DIR] [--sample]
 # (later issues extend it with the devolatilization run and the HTML report).
 set -euo pipefail
 build=${1:-build/release}

@@ -9,10 +9,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
+#include <tuple>
 
 #include "analysis/distance.h"
 #include "analysis/model_state.h"
 #include "analysis/porosity.h"
+#include "analysis/report.h"
 #include "apps/common/app_main.h"
 #include "apps/ct2bpm/commands.h"
 #include "apps/ct2bpm/report.h"
@@ -67,6 +71,45 @@ BitMask poresIn(const BitMask& solid, const BitMask& hull) {
   return p;
 }
 
+// One slice as RGB: `plane` 0 = x-z at y = index (z horizontal), 1 = x-y at z = index. Model colours
+// particle / bond / pore (inside the hull) / outside; CT colours solid / pore / outside.
+struct SliceImage {
+  std::vector<std::uint8_t> rgb;
+  int w = 0, h = 0;
+};
+SliceImage slice(const GridGeometry& g, int plane, int index, int step, const BitMask& hull, const BitMask* particle,
+                 const BitMask* bond, const BitMask* solid) {
+  SliceImage s;
+  const int U = plane == 0 ? g.dims[2] : g.dims[0], V = plane == 0 ? g.dims[0] : g.dims[1];
+  s.w = (U + step - 1) / step, s.h = (V + step - 1) / step;
+  s.rgb.assign(std::size_t(s.w) * s.h * 3, 255);
+  for (int v = 0; v < s.h; ++v)
+    for (int u = 0; u < s.w; ++u) {
+      const int a = u * step, b = v * step;
+      const int x = plane == 0 ? b : a, y = plane == 0 ? index : b, z = plane == 0 ? a : index;
+      std::uint8_t c[3] = {255, 255, 255};
+      const bool in = hull.get(x, y, z);
+      if (solid) {
+        if (solid->get(x, y, z)) c[0] = c[1] = c[2] = 150;
+        else if (in) c[0] = 30, c[1] = 60, c[2] = 140;
+      } else if (particle->get(x, y, z)) {
+        c[0] = 230, c[1] = 140, c[2] = 40;
+      } else if (bond->get(x, y, z)) {
+        c[0] = 60, c[1] = 160, c[2] = 70;
+      } else if (in) {
+        c[0] = 30, c[1] = 60, c[2] = 140;
+      }
+      std::copy(c, c + 3, &s.rgb[(std::size_t(v) * s.w + u) * 3]);
+    }
+  return s;
+}
+
+std::vector<double> scaled(const std::vector<double>& v, double f) {
+  std::vector<double> o(v);
+  for (double& x : o) x *= f;
+  return o;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -116,8 +159,8 @@ int main(int argc, char** argv) {
       if (m.intact[b]) pair.push_back(m.pair[2 * b]), pair.push_back(m.pair[2 * b + 1]), bondRadius.push_back(m.bondRadius[b]);
     const ParticlesView pv{m.position.data(), m.radius.data(), m.radius.size()};
     const BondsView bv{pair.data(), bondRadius.data(), bondRadius.size()};
-    Voxelization v = voxelize(g, pv, bv, nullptr);
-    BitMask model = std::move(v.particle);
+    const Voxelization v = voxelize(g, pv, bv, nullptr);
+    BitMask model = v.particle;
     orInPlace(model, v.bond);
     const double tVox = since(t0);
 
@@ -184,6 +227,86 @@ int main(int argc, char** argv) {
     j["axis_xy_m"] = {pc.axisX, pc.axisY};
     j["seconds"] = {{"load_and_voxelize", tVox}, {"porosity", tPorosity}, {"hull_closing", tHull}, {"probe_closings", tProbe}, {"pore_sizes", tSizes}, {"total", since(t0)}};
     app::emitReport(j, (dir / "metrics.json").string());
+
+    // report.html: one self-contained file (inline SVG plots, embedded PNG slices).
+    using report::Series;
+    std::ostringstream html;
+    html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>porecompare: " << report::escape(modelFile)
+         << "</title><style>body{font-family:sans-serif;margin:20px;max-width:1300px}table{border-collapse:collapse}"
+            "td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}figure{display:inline-block;margin:6px}"
+            "figcaption{font-size:12px}</style></head><body>\n";
+    html << "<h1>porecompare</h1><p>model <code>" << report::escape(modelFile) << "</code>"
+         << (m.snapshot.empty() ? "" : " snapshot " + m.snapshot + " (t = " + std::to_string(m.time) + " s)")
+         << " against <code>" << report::escape(ct.source) << "</code>, voxel " << h * 1e6 << " &micro;m, "
+         << g.dims[0] << " &times; " << g.dims[1] << " &times; " << g.dims[2]
+         << " voxels. Definitions: docs/porecompare.md.</p>\n<table><tr><th></th><th>CT</th><th>model</th></tr>";
+    const auto row = [&](const char* name, double a, double b) {
+      char t[160];
+      std::snprintf(t, sizeof t, "<tr><td style=\"text-align:left\">%s</td><td>%.4f</td><td>%.4f</td></tr>", name, a, b);
+      html << t;
+    };
+    row("porosity in the hull", pc.porosity, pm.porosity);
+    row("open porosity", pc.openPorosity, pm.openPorosity);
+    row("with particle porosity", pc.porosity, j["porosity_model_with_particle_porosity"].get<double>());
+    row("pore d10 [&micro;m]", sc.d10 * 1e6, sm.d10 * 1e6);
+    row("pore d50 [&micro;m]", sc.d50 * 1e6, sm.d50 * 1e6);
+    row("pore d90 [&micro;m]", sc.d90 * 1e6, sm.d90 * 1e6);
+    html << "</table><p>Dice of the pore masks in the hull: " << d << "</p>\n";
+    html << "<h2>Profiles and pore sizes</h2>\n";
+    html << report::svgPlot({{"CT", "#555", scaled(pc.radial.centre, 1e3), pc.radial.porosity},
+                             {"model", "#d9822b", scaled(pm.radial.centre, 1e3), pm.radial.porosity}},
+                            "radial porosity profile", "distance from the axis [mm]", "porosity");
+    html << report::svgPlot({{"CT", "#555", scaled(pc.axial.centre, 1e3), pc.axial.porosity},
+                             {"model", "#d9822b", scaled(pm.axial.centre, 1e3), pm.axial.porosity}},
+                            "axial porosity profile", "z [mm]", "porosity");
+    const auto psd = [](const PoreSizes& s) {
+      std::vector<double> x;
+      for (std::size_t b = 0; b + 1 < s.binEdges.size(); ++b) x.push_back(0.5e6 * (s.binEdges[b] + s.binEdges[b + 1]));
+      return x;
+    };
+    html << report::svgPlot({{"CT", "#555", psd(sc), sc.volumeFraction}, {"model", "#d9822b", psd(sm), sm.volumeFraction}},
+                            "pore-size distribution (local thickness)", "pore diameter [um]", "volume fraction");
+    html << "<h2>Slices</h2><p>model: particles orange, bonds green, pores blue; CT: solid grey, pores blue; "
+            "white: outside the hull.</p>\n";
+    const int yc = int(std::lround((pc.axisY - g.origin[1]) / h)), zc = g.dims[2] / 2;
+    const int stepA = std::max(1, (g.dims[2] + 639) / 640), stepR = std::max(1, (g.dims[0] + 399) / 400);
+    for (const auto& [plane, index, step, name] :
+         {std::tuple{0, std::clamp(yc, 0, g.dims[1] - 1), stepA, "axial slice (x-z, through the axis)"},
+          std::tuple{1, zc, stepR, "radial slice (x-y, mid-length)"}}) {
+      const SliceImage a = slice(g, plane, index, step, hull, &v.particle, &v.bond, nullptr);
+      const SliceImage b = slice(g, plane, index, step, hull, nullptr, nullptr, &ct.solid);
+      html << "<figure>" << report::pngImg(a.rgb, a.w, a.h, std::string("model ") + name) << "<figcaption>model, " << name
+           << "</figcaption></figure><figure>" << report::pngImg(b.rgb, b.w, b.h, std::string("CT ") + name)
+           << "<figcaption>CT, " << name << "</figcaption></figure>\n";
+    }
+    if (!results.empty()) {
+      const auto hist = readHistory(results, {"time", "mass_ratio", "core_temperature", "surface_temperature",
+                                              "broken_bonds", "fragments", "wall1_force_x"});
+      std::map<std::string, std::vector<double>> H(hist.begin(), hist.end());
+      if (H.count("time")) {
+        html << "<h2>History of the run</h2>\n";
+        const std::vector<double>& t = H["time"];
+        if (H.count("mass_ratio"))
+          html << report::svgPlot({{"m/m0", "#1f77b4", t, H["mass_ratio"]}}, "mass ratio", "t [s]", "m / m0");
+        if (H.count("core_temperature"))
+          html << report::svgPlot({{"core", "#d62728", t, H["core_temperature"]},
+                                   {"surface", "#ff7f0e", t, H["surface_temperature"]}},
+                                  "temperatures", "t [s]", "T [K]");
+        if (H.count("broken_bonds"))
+          html << report::svgPlot({{"broken bonds", "#2ca02c", t, H["broken_bonds"]}}, "broken bonds", "t [s]", "bonds");
+        if (H.count("wall1_force_x"))
+          html << report::svgPlot({{"platen force", "#9467bd", t, H["wall1_force_x"]}}, "force on wall 1 (x)", "t [s]",
+                                  "F [N]");
+      }
+    }
+    html << "</body></html>\n";
+    AtomicOutput rep(dir / "report.html");
+    {
+      std::ofstream f(rep.tmp());
+      f << html.str();
+      if (!f) throw InputError((dir / "report.html").string() + ": could not write the report");
+    }
+    rep.commit();
     return kExitOk;
   });
 }

@@ -33,6 +33,26 @@ assert abs(a["porosity_model"] - s["porosity_in_hull"]["structure"]) < 1e-9, (a[
 # Snapshot 0 of a run is the structure (no particle porosity yet): the same numbers.
 for k in keys:
     assert abs(a[k] - b[k]) < 1e-12, (k, a[k], b[k])
+# report.html: self-contained (no external references), SVG plots, PNG slices that decode.
+import re, base64, zlib, struct
+for sub, svgs in (("a", 3), ("b", 4)):
+    html = open(f"{d}/{sub}/report.html").read()
+    assert html.count("<svg") >= svgs, (sub, html.count("<svg"))
+    assert not re.search(r'(src|href)="(?!data:)', html), "external reference in the report"
+    imgs = re.findall(r"data:image/png;base64,([A-Za-z0-9+/=]+)", html)
+    assert len(imgs) == 4, len(imgs)
+    for b64 in imgs:
+        png = base64.b64decode(b64)
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        w, h = struct.unpack(">II", png[16:24])
+        p, idat = 8, b""
+        while p < len(png):
+            n = struct.unpack(">I", png[p:p + 4])[0]
+            t, data = png[p + 4:p + 8], png[p + 8:p + 8 + n]
+            assert zlib.crc32(t + data) & 0xffffffff == struct.unpack(">I", png[p + 8 + n:p + 12 + n])[0], t
+            idat += data if t == b"IDAT" else b""
+            p += 12 + n
+        assert len(zlib.decompress(idat)) == h * (3 * w + 1)
 print("porecompare: structure and snapshot agree; porosity CT %.4f model %.4f" % (a["porosity_ct"], a["porosity_model"]))
 PY
 expect2() {  # expect2 "text the message must contain" ... -- args...
