@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "common/error.h"
+#include "common/sha256.h"
 #include "structure/hdf5_handle.h"
 
 namespace pbpm {
@@ -320,6 +321,34 @@ void ResultsWriter::copySnapshots(const std::string& from, std::uint64_t maxStep
   }
 }
 
+// SHA-256 over every array and scalar of a checkpoint's state, in one fixed order, as the writer
+// holds them and as the reader rebuilds them (same types, same bytes): a checkpoint is restarted
+// only if this matches the `checksum` stored with it.
+std::string checkpointChecksum(const State<double>& s, const TransportState* t) {
+  Sha256 h;
+  const auto add = [&h](const auto& v) {
+    if (!v.empty()) h.update(v.data(), v.size() * sizeof(v[0]));
+  };
+  const auto one = [&h](const auto& x) { h.update(&x, sizeof x); };
+  one(s.time), one(s.step);
+  const ParticleArrays<double>& p = s.particles;
+  add(p.position), add(p.velocity), add(p.angularVelocity), add(p.force), add(p.torque), add(p.radius), add(p.mass),
+      add(p.inertia), add(p.material), add(p.flags);
+  const BondArrays<double>& b = s.bonds;
+  add(b.pair), add(b.radius), add(b.restLength), add(b.material), add(b.shearForce), add(b.bendingMoment),
+      add(b.torsionMoment), add(b.status);
+  for (const auto& w : s.walls.plane) one(w.point), one(w.normal), one(w.velocity);
+  add(s.walls.material), add(s.wallShear), add(s.contacts.pair), add(s.contacts.shear);
+  if (t) {
+    one(t->time), one(t->step), one(t->heatIn), one(t->sensible), one(t->latent), one(t->reaction), one(t->evaporated),
+        one(t->volatiles), one(t->lastLimit), one(t->surfaceBroken), one(t->surfaceTime);
+    add(t->temperature), add(t->moisture), add(t->biomass), add(t->charMass), add(t->porosity), add(t->radius),
+        add(t->externalArea), add(t->area0), add(t->bondRadius), add(t->bondLength), add(t->bondIntact),
+        add(t->charOnset);
+  }
+  return h.hex();
+}
+
 void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const HistoryTable& h,
                                const TransportState* t) {
   const hid_t f = file_;
@@ -372,8 +401,14 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
     put(e, "particle", particle, "1", true);
     put(e, "position", pos, "m", true);
   }
-  Hid c = group(f, "checkpoint");
+  // Two slots: the new checkpoint goes into the one not in use, and only once it is complete and
+  // flushed does the root attribute checkpoint_slot (and the soft link /checkpoint) name it. A
+  // kill while writing leaves the previous checkpoint in force.
+  const std::string slot = slot_ == "checkpoint_a" ? "checkpoint_b" : "checkpoint_a";
+  Hid c = group(f, slot);
   scalarAttr<double>(c, "time", s.time);
+  scalarAttr<std::uint64_t>(c, "broken_events", log.broken.size());
+  scalarAttr<std::uint64_t>(c, "removed_events", log.removed.size());
   scalarAttr<std::uint64_t>(c, "step", s.step);
   scalarAttr<double>(c, "energy_budget", log.energyBudget);
   scalarAttr<std::uint64_t>(c, "history_rows", h.rows());
@@ -437,8 +472,16 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
     put(tg, "bond_length", t->bondLength, "m", true);
     put(tg, "bond_intact", t->bondIntact, "1", true);
     if (!t->charOnset.empty()) put(tg, "char_onset_time", t->charOnset, "s", true);
+  } else if (H5Lexists(c, "transport", H5P_DEFAULT) > 0) {
+    H5Ldelete(c, "transport", H5P_DEFAULT);
   }
+  stringAttr(c, "checksum", checkpointChecksum(s, t));
   wcheck(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush " + path_);
+  stringAttr(f, "checkpoint_slot", slot);
+  if (H5Lexists(f, "checkpoint", H5P_DEFAULT) > 0) H5Ldelete(f, "checkpoint", H5P_DEFAULT);
+  wcheck(H5Lcreate_soft(("/" + slot).c_str(), f, "checkpoint", H5P_DEFAULT, H5P_DEFAULT), "link /checkpoint");
+  wcheck(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush " + path_);
+  slot_ = slot;
 }
 
 void ResultsWriter::finish(bool complete, const std::string& stopReason) {
@@ -462,21 +505,29 @@ Checkpoint readCheckpoint(const std::string& path) {
   Reader r(f, path);
   if (r.stringAttr("/", "format") != "pelletbpm-results")
     throw InputError(path + ": attribute format is '" + r.stringAttr("/", "format") + "'; expected 'pelletbpm-results'");
-  if (!r.exists("/checkpoint")) r.fail("/checkpoint", "is missing; the run wrote no checkpoint");
+  // The committed slot (files from before the two slots: /checkpoint itself).
+  std::string C = "/checkpoint";
+  if (H5Aexists(f, "checkpoint_slot") > 0) {
+    const std::string slot = r.stringAttr("/", "checkpoint_slot");
+    if (slot != "checkpoint_a" && slot != "checkpoint_b")
+      r.fail("/", "attribute checkpoint_slot is '" + slot + "'; expected checkpoint_a or checkpoint_b");
+    C = "/" + slot;
+  }
+  if (!r.exists(C)) r.fail(C, "is missing; the run wrote no checkpoint");
   Checkpoint cp;
   cp.scene = r.stringAttr("/", "scene");
   cp.sceneFile = r.stringAttr("/", "scene_file");
   cp.structureFile = r.stringAttr("/", "structure_file");
   // Files written before float runs existed say "float64" (or nothing): double runs.
-  cp.precision = r.stringAttr("/checkpoint", "precision");
+  cp.precision = r.stringAttr(C, "precision");
   if (cp.precision.empty() || cp.precision == "float64") cp.precision = "double";
   if (cp.precision != "double" && cp.precision != "float")
-    r.fail("/checkpoint", "attribute precision is '" + cp.precision + "'; expected 'double' or 'float'");
+    r.fail(C, "attribute precision is '" + cp.precision + "'; expected 'double' or 'float'");
   State<double>& s = cp.state;
-  s.time = r.attr<double>("/checkpoint", "time");
-  s.step = r.attr<std::uint64_t>("/checkpoint", "step");
-  cp.log.energyBudget = r.attr<double>("/checkpoint", "energy_budget");
-  const std::string P = "/checkpoint/particles/", B = "/checkpoint/bonds/", W = "/checkpoint/walls/";
+  s.time = r.attr<double>(C, "time");
+  s.step = r.attr<std::uint64_t>(C, "step");
+  cp.log.energyBudget = r.attr<double>(C, "energy_budget");
+  const std::string P = C + "/particles/", B = C + "/bonds/", W = C + "/walls/";
   ParticleArrays<double>& p = s.particles;
   p.position = r.vec3(P + "position");
   const hsize_t n = p.position.size();
@@ -505,23 +556,32 @@ Checkpoint readCheckpoint(const std::string& path) {
   for (hsize_t k = 0; k < w; ++k) s.walls.plane.push_back({point[k], normal[k], velocity[k]});
   s.walls.material = r.read<std::uint16_t>(W + "material", 0, w);
   s.walls.name.assign(w, "");
-  s.wallShear = r.vec3("/checkpoint/wall_shear", n * w);
-  s.contacts.pair = r.pairs("/checkpoint/contacts/pair");
-  s.contacts.shear = r.vec3("/checkpoint/contacts/shear", s.contacts.pair.size());
+  s.wallShear = r.vec3(C + "/wall_shear", n * w);
+  s.contacts.pair = r.pairs(C + "/contacts/pair");
+  s.contacts.shear = r.vec3(C + "/contacts/shear", s.contacts.pair.size());
 
   const std::vector<std::uint64_t> bs = r.read<std::uint64_t>("/events/broken_bonds/step", 0);
   const std::vector<double> bt = r.read<double>("/events/broken_bonds/time", 0, bs.size());
   const std::vector<std::uint32_t> bb = r.read<std::uint32_t>("/events/broken_bonds/bond", 0, bs.size());
   const std::vector<std::uint8_t> bm = r.read<std::uint8_t>("/events/broken_bonds/mode", 0, bs.size());
   const std::vector<Vec3d> bp = r.vec3("/events/broken_bonds/position", bs.size());
-  for (std::size_t k = 0; k < bs.size(); ++k) cp.log.broken.push_back({bs[k], bt[k], bb[k], bm[k], bp[k]});
+  // The events the checkpoint was written with (a later, uncommitted checkpoint may have added some).
+  const auto events = [&](const char* name, std::size_t have) -> std::size_t {
+    if (H5Aexists_by_name(f, C.c_str(), name, H5P_DEFAULT) <= 0) return have;
+    const auto n = static_cast<std::size_t>(r.attr<std::uint64_t>(C, name));
+    if (n > have) r.fail(C, std::string("attribute ") + name + " = " + std::to_string(n) + " exceeds the " + std::to_string(have) + " events stored");
+    return n;
+  };
+  const std::size_t nb = events("broken_events", bs.size());
+  for (std::size_t k = 0; k < nb; ++k) cp.log.broken.push_back({bs[k], bt[k], bb[k], bm[k], bp[k]});
   const std::vector<std::uint64_t> rs = r.read<std::uint64_t>("/events/removed_particles/step", 0);
   const std::vector<double> rt = r.read<double>("/events/removed_particles/time", 0, rs.size());
   const std::vector<std::uint32_t> rp = r.read<std::uint32_t>("/events/removed_particles/particle", 0, rs.size());
   const std::vector<Vec3d> rx = r.vec3("/events/removed_particles/position", rs.size());
-  for (std::size_t k = 0; k < rs.size(); ++k) cp.log.removed.push_back({rs[k], rt[k], rp[k], rx[k]});
+  const std::size_t nr = events("removed_events", rs.size());
+  for (std::size_t k = 0; k < nr; ++k) cp.log.removed.push_back({rs[k], rt[k], rp[k], rx[k]});
 
-  const auto rows = r.attr<std::uint64_t>("/checkpoint", "history_rows");
+  const auto rows = r.attr<std::uint64_t>(C, "history_rows");
   cp.history = makeHistoryTable(w);
   // The column list as written (files from before it was stored: the mechanics columns).
   if (const std::string names = r.stringAttr("/history", "columns"); !names.empty()) {
@@ -542,8 +602,8 @@ Checkpoint readCheckpoint(const std::string& path) {
     cp.history = HistoryTable{};
     for (std::size_t c = 0; c < n.size(); ++c) cp.history.add(n[c], u[c], integer[c] == '1');
   }
-  if (r.exists("/checkpoint/transport")) {
-    const std::string T = "/checkpoint/transport";
+  if (r.exists(C + "/transport")) {
+    const std::string T = C + "/transport";
     TransportState t;
     t.time = r.attr<double>(T, "time");
     t.step = r.attr<std::uint64_t>(T, "step");
@@ -573,6 +633,15 @@ Checkpoint readCheckpoint(const std::string& path) {
   }
   for (std::size_t c = 0; c < cp.history.names.size(); ++c)
     cp.history.columns[c] = r.read<double>("/history/" + cp.history.names[c], 0, rows);
+  // Files with two checkpoint slots carry a checksum of the state; a mismatch is a checkpoint
+  // written only in part (the process killed while writing it, or the file damaged).
+  if (H5Aexists_by_name(f, C.c_str(), "checksum", H5P_DEFAULT) > 0) {
+    const std::string want = r.stringAttr(C, "checksum");
+    const std::string got = checkpointChecksum(cp.state, cp.transport ? &*cp.transport : nullptr);
+    if (want != got)
+      r.fail(C, "checksum of the saved state does not match its attribute checksum (a checkpoint written only in "
+                "part, or a damaged file); cannot restart from it");
+  }
   return cp;
 }
 

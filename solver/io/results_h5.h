@@ -114,6 +114,7 @@ public:
 
 private:
   std::string path_, precision_;
+  std::string slot_;  // the committed checkpoint group ("checkpoint_a" / "checkpoint_b"; empty: none yet)
   bool mechanicsFields_ = true;
   long long file_ = -1;
   std::vector<SnapshotInfo> snapshots_;

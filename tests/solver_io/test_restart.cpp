@@ -7,6 +7,7 @@
 // stored in the file; and the same for a float run (its state is written in double and converted
 // back exactly), whose precision a restart keeps.
 #include <gtest/gtest.h>
+#include <hdf5.h>
 
 
 #include <algorithm>
@@ -272,6 +273,57 @@ TEST(Restart, InterruptedRunLeavesARestartableFile) {
   // Continue with the scene stored in the file (no --scene).
   run("", "cont.h5", "int.h5");
   expectSameState("ref.h5", "cont.h5");
+}
+
+// Overwrites the first rows of dataset `name` of `file` with 1e300 (a checkpoint written in part).
+void tear(const fs::path& file, const std::string& name) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const hid_t d = H5Dopen2(f, name.c_str(), H5P_DEFAULT);
+  ASSERT_GE(d, 0) << name;
+  const hid_t sp = H5Dget_space(d);
+  hsize_t dims[2] = {0, 0};
+  H5Sget_simple_extent_dims(sp, dims, nullptr);
+  std::vector<double> v(dims[0] * 3);
+  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  for (std::size_t k = 0; k < v.size() / 3; ++k) v[k] = 1e300;
+  H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  H5Fclose(f);
+}
+
+// Checkpoints go into two slots and the root attribute checkpoint_slot names the complete one: a
+// checkpoint torn while being written (its slot not yet committed) leaves the previous one in
+// force, which restarts bit for bit; damage to the committed one fails its checksum (exit 2).
+TEST(Restart, TornCheckpointKeepsThePreviousAndDamageIsRefused) {
+  std::string text = kScene;
+  text.replace(text.find("checkpoint_every_steps = 700"), 28, "checkpoint_every_steps = 100");
+  const std::string full = (dir() / "torn-full.toml").string(), half = (dir() / "torn-half.toml").string();
+  std::ofstream(full) << text;
+  std::ofstream(half) << text + "[stop]\nmax_steps = 250\n";
+  run(full, "torn-a.h5");
+  run(half, "torn-b.h5");
+  test::H5File hb((dir() / "torn-b.h5").string());
+  const std::string committed = hb.stringAttr("/", "checkpoint_slot");
+  ASSERT_TRUE(committed == "checkpoint_a" || committed == "checkpoint_b");
+  const std::string other = committed == "checkpoint_a" ? "checkpoint_b" : "checkpoint_a";
+  EXPECT_EQ(hb.attr("/" + committed, "step"), 250.0);
+  EXPECT_EQ(hb.attr("/" + other, "step"), 200.0);  // the one before
+  fs::copy_file(dir() / "torn-b.h5", dir() / "torn-t.h5", fs::copy_options::overwrite_existing);
+  ASSERT_NO_FATAL_FAILURE(tear(dir() / "torn-t.h5", "/" + other + "/particles/position"));
+  run(full, "torn-c.h5", "torn-t.h5");
+  expectSameState("torn-a.h5", "torn-c.h5");
+  fs::copy_file(dir() / "torn-b.h5", dir() / "torn-d.h5", fs::copy_options::overwrite_existing);
+  ASSERT_NO_FATAL_FAILURE(tear(dir() / "torn-d.h5", "/" + committed + "/particles/position"));
+  try {
+    run(full, "torn-x.h5", "torn-d.h5");
+    ADD_FAILURE() << "a damaged checkpoint was restarted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("checksum"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("torn-d.h5"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir() / "torn-x.h5"));
 }
 
 TEST(Restart, BadRestartFileIsInputError) {
