@@ -15,14 +15,17 @@
 
 namespace pbpm::runutil {
 
+// The text written in full under the temporary name of `out` (committed by the caller).
+inline void writeTmp(const AtomicOutput& out, const std::string& text) {
+  std::ofstream f(out.tmp(), std::ios::binary);
+  f << text;
+  f.close();
+  if (!f) throw std::runtime_error(out.target().string() + ": write failed");
+}
+
 inline void writeText(const std::filesystem::path& path, const std::string& text) {
   AtomicOutput out(path);
-  {
-    std::ofstream f(out.tmp(), std::ios::binary);
-    f << text;
-    f.close();
-    if (!f) throw std::runtime_error(path.string() + ": write failed");
-  }
+  writeTmp(out, text);
   out.commit();
 }
 
@@ -57,10 +60,15 @@ inline void continueOutputs(const OutputSettings& out, double dt, std::uint64_t 
 // The .xdmf and .history.csv next to results.h5, then results.h5 itself committed.
 inline void commitResults(AtomicOutput& h5, const std::filesystem::path& outPath, const std::vector<SnapshotInfo>& snaps,
                           std::size_t particles, std::size_t bonds, const HistoryTable& history) {
+  // Sidecars written in full first, then the data file committed, then the sidecars: a failure in
+  // between never leaves a sidecar whose data file is missing.
   const std::filesystem::path dir = outPath.parent_path(), stem = outPath.stem();
-  writeText(dir / (stem.string() + ".xdmf"), resultsXdmf(snaps, particles, bonds, outPath.filename().string()));
-  writeText(dir / (stem.string() + ".history.csv"), historyCsv(history));
+  AtomicOutput xdmf(dir / (stem.string() + ".xdmf")), csv(dir / (stem.string() + ".history.csv"));
+  writeTmp(xdmf, resultsXdmf(snaps, particles, bonds, outPath.filename().string()));
+  writeTmp(csv, historyCsv(history));
   h5.commit();
+  xdmf.commit();
+  csv.commit();
 }
 
 }  // namespace pbpm::runutil
