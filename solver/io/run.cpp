@@ -355,6 +355,17 @@ RunSummary runScene(const RunOptions& opt) {
   if (fs::path(opt.out).extension() != ".h5")
     throw InputError("--out '" + opt.out + "': expected a file name ending in .h5");
   requireWritableParent(opt.out, "--out");
+  // No output (the results file or its sidecars) may replace an input.
+  {
+    const fs::path o = fs::weakly_canonical(opt.out), dir = o.parent_path(), stem = o.stem();
+    for (const fs::path& w : {o, dir / (stem.string() + ".xdmf"), dir / (stem.string() + ".history.csv")})
+      for (const auto& [what, in] : {std::pair<const char*, std::string>{"--scene", opt.scene}, {"--structure", opt.structure}})
+        if (!in.empty() && fs::weakly_canonical(in) == w)
+          throw InputError("--out '" + opt.out + "': would overwrite the " + what + " file '" + in +
+                           "'; expected a new results file name");
+    if (fs::exists(o) && !fs::is_regular_file(o))
+      throw InputError("--out '" + opt.out + "': exists and is not a regular file");
+  }
 
   std::optional<Checkpoint> cp;
   RunConfig cfg;

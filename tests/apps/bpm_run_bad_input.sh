@@ -60,6 +60,8 @@ sed -e 's/^surface_update_broken_fraction = 0.01/surface_update_broken_fraction 
 expect2 "frac.toml" "thermal.surface_update_broken_fraction" "[0, 1]" -- --scene "$dir/frac.toml" --out "$dir/r.h5"
 sed -e 's/^surface_update_broken_fraction = 0.01/surface_update_broken_fraction = 0.01\nsurface_update_broken_bonds = 100/' "$ds" > "$dir/both.toml"
 expect2 "both.toml" "thermal.surface_update_broken_fraction" "not both" -- --scene "$dir/both.toml" --out "$dir/r.h5"
+cp "$good" "$dir/self.toml"
+expect2 "--out" "would overwrite the --structure file" -- --scene "$dir/self.toml" --structure "$dir/self.h5" --out "$dir/self.h5"
 expect2 "--out" -- --scene "$good"
 if ls "$dir" | grep -q -e '\.tmp-' -e '^r\.' ; then echo "FAIL: output left behind: $(ls "$dir")"; fail=1; fi
 [ $fail -eq 0 ] && echo "bpm-run bad input: all cases exit 2 with file and field named, nothing left behind"
