@@ -57,31 +57,56 @@ std::vector<std::uint32_t> squaredDistance(const BitMask& m) {
   const int nx = m.nx(), ny = m.ny(), nz = m.nz();
   const GridGeometry& g = m.geom;
   std::vector<std::uint32_t> d(g.count(), 0);
-  // x: the 1-D distance along each row, exact by the envelope (the sites: off voxels).
+  // x: the 1-D distance along each row, exact by the envelope (the sites: off voxels). Rows without
+  // an on voxel stay 0.
   tbb::parallel_for(tbb::blocked_range<int>(0, ny * nz), [&](const tbb::blocked_range<int>& r) {
     std::vector<std::uint64_t> line(nx), out;
     std::vector<int> v;
     std::vector<double> zz;
     for (int row = r.begin(); row != r.end(); ++row) {
       const int y = row % ny, z = row / ny;
-      for (int x = 0; x < nx; ++x) line[x] = m.get(x, y, z) ? kInf : 0;
+      const std::uint64_t* w = m.row(y, z);
+      bool any = false;
+      for (int k = 0; k < m.wordsPerRow && !any; ++k) any = w[k] != 0;
+      if (!any) continue;
+      for (int x = 0; x < nx; ++x) line[x] = (w[x >> 6] >> (x & 63)) & 1u ? kInf : 0;
       envelope(line, v, zz, out);
       for (int x = 0; x < nx; ++x) d[g.index(x, y, z)] = static_cast<std::uint32_t>(std::min<std::uint64_t>(out[x], 0xffffffffu));
     }
   });
-  // y and z: the envelope of the previous pass's values.
+  // y and z: the envelope of the previous pass's values, 16 neighbouring lines (consecutive x) at a
+  // time so that every read and write touches whole cache lines; all-zero lines are skipped.
+  constexpr int kBlock = 16;
+  const int xBlocks = (nx + kBlock - 1) / kBlock;
   for (int axis = 1; axis < 3; ++axis) {
-    const int n = axis == 1 ? ny : nz, lines = axis == 1 ? nx * nz : nx * ny;
-    tbb::parallel_for(tbb::blocked_range<int>(0, lines), [&](const tbb::blocked_range<int>& r) {
+    const int n = axis == 1 ? ny : nz, other = axis == 1 ? nz : ny;
+    tbb::parallel_for(tbb::blocked_range<int>(0, xBlocks * other), [&](const tbb::blocked_range<int>& r) {
       std::vector<std::uint64_t> line(n), out;
+      std::vector<std::uint32_t> buf(std::size_t(kBlock) * n);
       std::vector<int> v;
       std::vector<double> zz;
       for (int l = r.begin(); l != r.end(); ++l) {
-        const int a = l % nx, b = l / nx;  // (x, z) for axis y, (x, y) for axis z
-        const auto at = [&](int i) { return axis == 1 ? g.index(a, i, b) : g.index(a, b, i); };
-        for (int i = 0; i < n; ++i) line[i] = d[at(i)];  // off voxels are 0 since the x pass
-        envelope(line, v, zz, out);
-        for (int i = 0; i < n; ++i) d[at(i)] = static_cast<std::uint32_t>(std::min<std::uint64_t>(out[i], 0xffffffffu));
+        const int x0 = (l % xBlocks) * kBlock, b = l / xBlocks, cols = std::min(kBlock, nx - x0);
+        const auto at = [&](int i) { return axis == 1 ? g.index(x0, i, b) : g.index(x0, b, i); };
+        std::uint32_t anyBits = 0;
+        for (int i = 0; i < n; ++i) {
+          const std::uint32_t* src = &d[at(i)];
+          for (int c = 0; c < cols; ++c) buf[std::size_t(c) * n + i] = src[c], anyBits |= src[c];
+        }
+        if (!anyBits) continue;
+        for (int c = 0; c < cols; ++c) {
+          std::uint32_t* col = &buf[std::size_t(c) * n];
+          bool any = false;
+          for (int i = 0; i < n && !any; ++i) any = col[i] != 0;
+          if (!any) continue;
+          for (int i = 0; i < n; ++i) line[i] = col[i];  // off voxels are 0 since the x pass
+          envelope(line, v, zz, out);
+          for (int i = 0; i < n; ++i) col[i] = static_cast<std::uint32_t>(std::min<std::uint64_t>(out[i], 0xffffffffu));
+        }
+        for (int i = 0; i < n; ++i) {
+          std::uint32_t* dst = &d[at(i)];
+          for (int c = 0; c < cols; ++c) dst[c] = buf[std::size_t(c) * n + i];
+        }
       }
     });
   }
