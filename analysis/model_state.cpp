@@ -89,6 +89,8 @@ ModelState readResultsState(const std::string& path, const std::string& snapshot
     m.porosity = exists(f, s + "/particles/porosity")
                      ? readAll<double>(f, s + "/particles/porosity", H5::PredType::NATIVE_DOUBLE, n, 1, path)
                      : std::vector<double>(n, 0.0);
+    if (exists(f, s + "/particles/mass"))
+      m.mass = readAll<double>(f, s + "/particles/mass", H5::PredType::NATIVE_DOUBLE, n, 1, path);
     m.pair = readAll<std::int64_t>(f, "/topology/bond_pair", H5::PredType::NATIVE_INT64, 0, 2, path);
     const std::size_t nb = m.pair.size() / 2;
     m.bondRadius = readAll<double>(f, s + "/bonds/radius", H5::PredType::NATIVE_DOUBLE, nb, 1, path);

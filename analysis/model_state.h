@@ -16,6 +16,7 @@ struct ModelState {
   std::vector<std::int64_t> pair;      // M x 2
   std::vector<double> bondRadius;      // M, m
   std::vector<std::uint8_t> intact;    // M
+  std::vector<double> mass;            // N, kg (empty for a structure)
   double time = 0;                     // s (snapshot time; 0 for a structure)
   std::string snapshot;                // "000012" or "" for a structure
   double voxelSize = 0;                // m, the structure's voxel size (0 if not recorded)

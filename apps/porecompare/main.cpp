@@ -14,6 +14,7 @@
 #include <tuple>
 
 #include "analysis/distance.h"
+#include "analysis/fragments.h"
 #include "analysis/model_state.h"
 #include "analysis/porosity.h"
 #include "analysis/report.h"
@@ -226,6 +227,27 @@ int main(int argc, char** argv) {
     j["axial_profile_model"] = profileJson(pm.axial);
     j["axis_xy_m"] = {pc.axisX, pc.axisY};
     j["seconds"] = {{"load_and_voxelize", tVox}, {"porosity", tPorosity}, {"hull_closing", tHull}, {"probe_closings", tProbe}, {"pore_sizes", tSizes}, {"total", since(t0)}};
+    // Fragments of the chosen state (analysis/fragments.h): components of the intact-bond graph.
+    struct Pair {
+      std::uint32_t i, j;
+    };
+    std::vector<Pair> pairs(m.intact.size());
+    for (std::size_t b = 0; b < pairs.size(); ++b)
+      pairs[b] = {static_cast<std::uint32_t>(m.pair[2 * b]), static_cast<std::uint32_t>(m.pair[2 * b + 1])};
+    const Fragments fr = findFragments(
+        m.radius.size(), pairs, [&](std::size_t b) { return m.intact[b] != 0; }, [](std::size_t) { return true; },
+        m.mass.empty() ? nullptr : m.mass.data());
+    std::map<std::uint32_t, std::uint32_t> bySize;  // particles per fragment -> fragments
+    for (const std::uint32_t n : fr.size) ++bySize[n];
+    Json fj;
+    fj["count"] = fr.count();
+    fj["single_particles"] = fr.singles();
+    fj["largest_fraction"] = fr.largestFraction();
+    fj["largest_fraction_by"] = m.mass.empty() ? "particles" : "mass";
+    std::vector<Json> hist;
+    for (const auto& [n, c] : bySize) hist.push_back(Json{{"particles", n}, {"fragments", c}});
+    fj["size_distribution"] = hist;
+    j["fragments"] = fj;
     app::emitReport(j, (dir / "metrics.json").string());
 
     // report.html: one self-contained file (inline SVG plots, embedded PNG slices).
@@ -251,7 +273,9 @@ int main(int argc, char** argv) {
     row("pore d10 [&micro;m]", sc.d10 * 1e6, sm.d10 * 1e6);
     row("pore d50 [&micro;m]", sc.d50 * 1e6, sm.d50 * 1e6);
     row("pore d90 [&micro;m]", sc.d90 * 1e6, sm.d90 * 1e6);
-    html << "</table><p>Dice of the pore masks in the hull: " << d << "</p>\n";
+    html << "</table><p>Dice of the pore masks in the hull: " << d << ". Fragments (intact-bond components): "
+         << fr.count() << ", the largest holding " << 100 * fr.largestFraction() << " % of the "
+         << (m.mass.empty() ? "particles" : "mass") << ", " << fr.singles() << " single particles.</p>\n";
     html << "<h2>Profiles and pore sizes</h2>\n";
     html << report::svgPlot({{"CT", "#555", scaled(pc.radial.centre, 1e3), pc.radial.porosity},
                              {"model", "#d9822b", scaled(pm.radial.centre, 1e3), pm.radial.porosity}},
@@ -281,7 +305,8 @@ int main(int argc, char** argv) {
     }
     if (!results.empty()) {
       const auto hist = readHistory(results, {"time", "mass_ratio", "core_temperature", "surface_temperature",
-                                              "broken_bonds", "fragments", "wall1_force_x"});
+                                              "broken_bonds", "fragments", "largest_fragment_fraction",
+                                              "wall1_force_x"});
       std::map<std::string, std::vector<double>> H(hist.begin(), hist.end());
       if (H.count("time")) {
         html << "<h2>History of the run</h2>\n";
@@ -294,6 +319,8 @@ int main(int argc, char** argv) {
                                   "temperatures", "t [s]", "T [K]");
         if (H.count("broken_bonds"))
           html << report::svgPlot({{"broken bonds", "#2ca02c", t, H["broken_bonds"]}}, "broken bonds", "t [s]", "bonds");
+        if (H.count("fragments"))
+          html << report::svgPlot({{"fragments", "#8c564b", t, H["fragments"]}}, "fragments", "t [s]", "count");
         if (H.count("wall1_force_x"))
           html << report::svgPlot({{"platen force", "#9467bd", t, H["wall1_force_x"]}}, "force on wall 1 (x)", "t [s]",
                                   "F [N]");

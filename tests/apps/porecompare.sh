@@ -28,6 +28,11 @@ for m in (a, b):
         assert p["voxels"] > 0 and 0 < p["d10_m"] <= p["d50_m"] <= p["d90_m"], p
         assert abs(sum(p["volume_fraction"]) - 1) < 1e-9
     assert len(m["ct_sha256"]) in (0, 64) and len(m["model_sha256"]) == 64
+# Fragments: the raw structure is one piece or more; the size distribution counts every particle.
+for m in (a, b):
+    f = m["fragments"]
+    assert f["count"] >= 1 and 0 < f["largest_fraction"] <= 1, f
+    assert sum(e["particles"] * e["fragments"] for e in f["size_distribution"]) == s["particles"], f
 # The raw structure in ct2bpm's hull: the same count as ct2bpm's own (porosity_in_hull.structure).
 assert abs(a["porosity_model"] - s["porosity_in_hull"]["structure"]) < 1e-9, (a["porosity_model"], s["porosity_in_hull"])
 # Snapshot 0 of a run is the structure (no particle porosity yet): the same numbers.
