@@ -7,6 +7,8 @@
 
 #include "common/error.h"
 #include "scenes.h"
+#include "solver/cpu/cpu_backend.h"
+#include "solver/scene_builder.h"
 #include "solver/simulation.h"
 
 namespace pbpm {
@@ -151,6 +153,41 @@ TEST(Breakage, CascadeUnderFastPullStaysFiniteAndCountsBreaks) {
   EXPECT_GT(history.bondEnergy.front(), 0.0);
   // Separated: the pulled end layer moves freely with its prescribed speed.
   EXPECT_NEAR(sim.state().particles.position[11 * 9].z, 11 * a + 20.0 * sim.time(), 1e-12);
+}
+
+// A particle that left its pellet (its bonds broken; here it starts free at 200 m/s) flies through
+// empty space without NaN, exactly on its line, and the neighbour grid hashes its cells once the
+// box would need more than ~2 cells per particle, so the block's particles keep cells of their own
+// size (the old rule enlarged the cells until the block shared a few of them: O(N^2) builds, the
+// 4 ms steps of session 8's coupled run).
+TEST(Breakage, FlierStaysFiniteAndKeepsTheNeighbourCellsSmall) {
+  Scene s = test::baseScene(1e-9);
+  BlockSpec block;
+  block.nx = block.ny = block.nz = 6;
+  addBondedBlock(s, block);
+  const std::size_t flier = s.particles.size();
+  s.particles.push_back(test::particle({-1e-3, 0.5e-3, 0.5e-3}, {-200.0, 0, 0}));
+  s.timestep.dt = 0.5 * criticalOf(s);
+  State<double> st = makeState<double>(s);
+  const ModelTables<double> tables = makeModelTables<double>(s);
+  CpuBackend<double> cpu(st, tables, s);
+  StepStats out;
+  cpu.prime(out);
+  const int steps = 3000;
+  std::uint64_t builds = 0;
+  for (int k = 0; k < steps; ++k) {
+    cpu.step(out);
+    builds += out.neighboursRebuilt;
+  }
+  const Vec3d x = st.particles.position[flier];
+  ASSERT_TRUE(std::isfinite(x.x + x.y + x.z));
+  EXPECT_NEAR(x.x, -1e-3 - 200.0 * st.time, 1e-12);
+  EXPECT_EQ(x.y, 0.5e-3);
+  EXPECT_GT(-x.x, 0.02) << "the flier should be far off the block (" << x.x << " m)";
+  EXPECT_TRUE(cpu.neighbours().hashed());
+  EXPECT_LE(cpu.neighbours().maxCellOccupancy(), 16u);
+  EXPECT_GT(builds, 100u);  // it moves more than half the skin per step or so: rebuilt often
+  for (const auto& p : st.particles.position) ASSERT_TRUE(std::isfinite(p.x + p.y + p.z));
 }
 
 TEST(Domain, ParticleLeavingIsRemovedAndReported) {
