@@ -6,7 +6,7 @@
 # repository root, with .device-debs (TBB, OpenVDB, toml++ debs + unpack.sh) and a folder holding
 # the CLI11 CMake package carried:
 #   SCENE=data/scenes/devol-structure-1173K.toml STRUCTURE=s.h5 bash scripts/gpu-coupled.sh
-# Env: OUT (./gpu-coupled-out), BUDGET_S (560: the whole call), CLI11_DIR, SKIP_TESTS=1,
+# Env: OUT (./gpu-coupled-out), BUDGET_S (560: the whole call), CLI11_DIR, TESTS (the test programs), SKIP_TESTS=1,
 # POST="cmd" (run after bpm-run with the results in $RUN_H5, e.g. a figure script).
 # Writes $OUT/{build.log,tests.txt,run.txt,<stem>.history.csv}; the results file stays on the machine.
 set -u
@@ -21,7 +21,7 @@ CLI=${CLI11_DIR:-$PWD/.scratch-transport/usr/share/cmake/CLI11}
 # shellcheck disable=SC2086
 cmake -S . -B build-gpu -G Ninja -DCMAKE_BUILD_TYPE=Release -DPELLETBPM_IMAGING=OFF -DPELLETBPM_BENCH=OFF \
   -DCLI11_DIR="$CLI" $DEPS_CMAKE_FLAGS > "$OUT/configure.log" 2>&1 || { tail -20 "$OUT/configure.log"; exit 1; }
-TESTS="test_cuda_backend test_cuda_transport test_neighbor test_area_provider test_transport_runs"
+TESTS=${TESTS:-"test_cuda_backend test_cuda_transport test_neighbor test_area_provider test_transport_runs"}
 [ -n "${SKIP_TESTS:-}" ] && TESTS=""
 # shellcheck disable=SC2086
 cmake --build build-gpu -j16 --target bpm-run $TESTS > "$OUT/build.log" 2>&1 || { grep -E "error" "$OUT/build.log" | head -30; exit 1; }
