@@ -113,7 +113,36 @@ std::vector<std::uint32_t> squaredDistance(const BitMask& m) {
   return d;
 }
 
+namespace {
+// The squared radius of the largest ball covering each voxel (0 off m).
+std::vector<std::uint32_t> coveringSquaredRadius(const BitMask& m, const std::vector<std::uint32_t>& d2);
+}  // namespace
+
 std::vector<float> localThickness(const BitMask& m, const std::vector<std::uint32_t>& d2) {
+  const std::vector<std::uint32_t> best = coveringSquaredRadius(m, d2);
+  std::vector<float> t(best.size(), 0.0f);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, t.size()), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t k = r.begin(); k != r.end(); ++k) t[k] = best[k] ? float(2.0 * std::sqrt(double(best[k]))) : 0.0f;
+  });
+  return t;
+}
+
+PoreSizes poreSizesOf(const BitMask& pores, int bins) {
+  std::vector<std::uint32_t> best;
+  {
+    const std::vector<std::uint32_t> d2 = squaredDistance(pores);
+    best = coveringSquaredRadius(pores, d2);
+  }  // the distance transform is freed before the diameters are made
+  std::vector<float> t;
+  t.reserve(pores.countOn());
+  for (const std::uint32_t b : best)
+    if (b) t.push_back(float(2.0 * std::sqrt(double(b))));
+  best = {};
+  return poreSizes(t, pores.geom.voxel_size, bins);
+}
+
+namespace {
+std::vector<std::uint32_t> coveringSquaredRadius(const BitMask& m, const std::vector<std::uint32_t>& d2) {
   const GridGeometry& g = m.geom;
   const int nx = m.nx(), ny = m.ny(), nz = m.nz();
   // Centres: on-voxels whose ball no 26-neighbour's ball contains.
@@ -141,8 +170,7 @@ std::vector<float> localThickness(const BitMask& m, const std::vector<std::uint3
     for (auto& p : part) centres.insert(centres.end(), p.begin(), p.end());
   }
   // Paint each centre's ball with its d2 (integer max: order-independent).
-  std::vector<std::atomic<std::uint32_t>> best(g.count());
-  for (auto& b : best) b.store(0, std::memory_order_relaxed);
+  std::vector<std::uint32_t> best(g.count(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, centres.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t c = r.begin(); c != r.end(); ++c) {
       const std::size_t idx = centres[c];
@@ -160,7 +188,7 @@ std::vector<float> localThickness(const BitMask& m, const std::vector<std::uint3
           for (int dx = -R; dx <= R; ++dx) {
             const int X = x + dx;
             if (X < 0 || X >= nx || ryz + std::int64_t(dx) * dx >= dc) continue;
-            std::atomic<std::uint32_t>& b = best[g.index(X, Y, Z)];
+            std::atomic_ref<std::uint32_t> b(best[g.index(X, Y, Z)]);
             std::uint32_t cur = b.load(std::memory_order_relaxed);
             while (cur < dc && !b.compare_exchange_weak(cur, dc, std::memory_order_relaxed)) {
             }
@@ -169,15 +197,9 @@ std::vector<float> localThickness(const BitMask& m, const std::vector<std::uint3
       }
     }
   });
-  std::vector<float> t(g.count(), 0.0f);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, t.size()), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t k = r.begin(); k != r.end(); ++k) {
-      const std::uint32_t b = best[k].load(std::memory_order_relaxed);
-      t[k] = b ? float(2.0 * std::sqrt(double(b))) : 0.0f;
-    }
-  });
-  return t;
+  return best;
 }
+}  // namespace
 
 PoreSizes poreSizes(const std::vector<float>& thickness, double voxelSize, int bins) {
   PoreSizes p;

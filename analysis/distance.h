@@ -31,5 +31,8 @@ struct PoreSizes {
   std::vector<double> volumeFraction;          // per bin, sums to 1
 };
 PoreSizes poreSizes(const std::vector<float>& thickness, double voxelSize, int bins = 40);
+// The same from a pore mask, holding at most the distance transform and one covering-radius array
+// at a time (porecompare: ~2.7 GB instead of ~4 GB for a 332 M-voxel pellet).
+PoreSizes poreSizesOf(const BitMask& pores, int bins = 40);
 
 }  // namespace pbpm

@@ -195,8 +195,7 @@ int main(int argc, char** argv) {
     const BitMask poreCt = poresIn(ct.solid, hull), poreModel = poresIn(model, hull);
     const double d = dice(poreCt, poreModel, hull);
     const double tPorosity = since(t0) - tVox;
-    const PoreSizes sc = poreSizes(localThickness(poreCt, squaredDistance(poreCt)), h);
-    const PoreSizes sm = poreSizes(localThickness(poreModel, squaredDistance(poreModel)), h);
+    const PoreSizes sc = poreSizesOf(poreCt), sm = poreSizesOf(poreModel);
     const double tSizes = since(t0) - tVox - tPorosity;
 
     Json j;

@@ -65,6 +65,12 @@ TEST(LocalThickness, SphereOfKnownDiameter) {
   const PoreSizes p = poreSizes(t, 1e-5);
   EXPECT_EQ(p.voxels, pore);
   EXPECT_NEAR(p.d50, 2 * r * 1e-5, 1e-5);
+  // The memory-lean route gives the same distribution.
+  const PoreSizes q = poreSizesOf(m);
+  EXPECT_EQ(q.voxels, p.voxels);
+  EXPECT_EQ(q.d10, p.d10);
+  EXPECT_EQ(q.d90, p.d90);
+  EXPECT_EQ(q.volumeFraction, p.volumeFraction);
 }
 
 // A cylinder of radius 6 along z (closed by the grid's ends) joined to a sphere of radius 12: the
