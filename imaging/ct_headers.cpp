@@ -6,6 +6,7 @@
 #include <bit>
 #include <charconv>
 #include <cmath>
+#include <sstream>
 #include <fstream>
 #include <regex>
 
@@ -96,6 +97,14 @@ NrrdHeader scanNrrdHeader(const std::string& path) {
     if (c == std::string::npos) continue;
     const std::string key = lower(trim(line.substr(0, c))), val = line.substr(c + 1);
     if (key == "spacings" || key == "space directions") h.hasSpacing = true;
+    if (key == "spacings") {
+      std::istringstream in(val);
+      for (std::string tok; in >> tok;) {
+        double v = 0;
+        const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+        if (r.ec != std::errc() || r.ptr != tok.data() + tok.size() || !std::isfinite(v) || v <= 0) h.badSpacing = trim(val);
+      }
+    }
     if (key == "encoding") raw = lower(trim(val)) == "raw";
     if (key == "byte skip" || key == "line skip") skip = true;
     if (key == "data file" || key == "datafile") data = trim(val);

@@ -45,6 +45,8 @@ MetaHeader scanMetaHeader(const std::string& path);
 
 struct NrrdHeader {
   bool hasSpacing = false;  // "spacings" or "space directions" present
+  std::string badSpacing;   // the "spacings" value when one of its entries is not a positive finite
+                            // number (ITK reads nan as 1 mm): refused unless --voxel-size is given
   double unitM = 1e-3;      // "space units"/"units" if given, else mm (ITK/medical convention)
   std::string dataFile;     // raw-encoded data in one file, whose size can be checked: its name
   std::uintmax_t dataOffset = 0;

@@ -79,6 +79,7 @@ struct Header {
   std::array<double, 3> origin{0, 0, 0};   // ITK's origin (header units)
   double unitM = 1e-3;                      // metres per header unit
   bool hasSpacing = false;                  // the header really carries the spacing
+  std::string badSpacing;                   // a header spacing that is not a voxel size (NRRD "nan")
 };
 
 // The informative part of an ITK exception: its last line, without "ITK ERROR: Class(0x..): "
@@ -208,6 +209,7 @@ AnyVolume readMeta(const std::string& path, Header& h, ReadHooks hooks, Progress
 AnyVolume readNrrd(const std::string& path, Header& h, ReadHooks hooks, Progress* progress) {
   const auto nh = scanNrrdHeader(path);
   h.hasSpacing = nh.hasSpacing;
+  h.badSpacing = nh.badSpacing;
   h.unitM = nh.unitM;
   auto io = itk::NrrdImageIO::New();
   hooks.check = dataSizeCheck(nh.dataFile, nh.dataOffset, path);
@@ -359,7 +361,9 @@ AnyVolume loadVolume(const std::string& path, const LoadOptions& opt, Progress* 
   hooks.header = [&](const Header& hh, const GridGeometry& g) {
     std::optional<std::array<double, 3>> headerM = tiffVoxel;  // header voxel size (m), if any
     int axes = 3;
-    if (!tiff && hh.hasSpacing) {
+    if (!hh.badSpacing.empty() && !opt.voxelSize)
+      fail(path, "NRRD spacings '" + hh.badSpacing + "': expected positive finite voxel sizes (or give --voxel-size)");
+    if (!tiff && hh.hasSpacing && hh.badSpacing.empty()) {
       headerM = std::array<double, 3>{hh.spacing[0] * hh.unitM, hh.spacing[1] * hh.unitM, hh.spacing[2] * hh.unitM};
       if (g.dims[2] == 1) axes = 2;  // a single slice: its z spacing means nothing
     }

@@ -21,5 +21,12 @@ expect2 "5um" surface --sample --probe-diameter -5um
 expect2 "voxel" phantom --sample --voxel-size -1um --out "$dir/p.mha"
 expect2 "out" mask --sample --out "$dir/m.txt"
 expect2 "--nonsense" mask --nonsense --out "$dir/m.vdb"
+# NRRD whose spacings are nan (ITK would read 1 mm): refused; --voxel-size overrides it.
+{ printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nspacings: nan nan nan\nencoding: raw\n\n'; head -c 32 /dev/zero; head -c 32 /dev/zero | tr '\000' '\002'; } > "$dir/nan.nrrd"
+expect2 "spacings 'nan nan nan'" mask --ct "$dir/nan.nrrd" --out "$dir/m.vdb"
+if ! "$bin" -q mask --ct "$dir/nan.nrrd" --voxel-size 12um --threshold 1 --out "$dir/nan-ok.vdb" > /dev/null 2> "$dir/err.txt"; then
+  echo "FAIL: nan spacings with --voxel-size: $(cat "$dir/err.txt")"; fail=1
+fi
+rm -f "$dir/nan-ok.vdb"
 if ls "$dir" | grep -q -e '\.tmp-' -e '^m\.vdb$' -e '^p\.mha$'; then echo "FAIL: partial output left: $(ls "$dir")"; fail=1; fi
 exit $fail
