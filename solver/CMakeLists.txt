@@ -48,7 +48,7 @@ find_package(tomlplusplus CONFIG QUIET)
 if(TARGET pbpm_structure_io AND tomlplusplus_FOUND)
   add_library(pbpm_solver_io STATIC io/scene_toml.cpp io/scene_toml_write.cpp io/results_h5.cpp io/history_table.cpp io/results_sidecars.cpp
               io/scene_toml_conversion.cpp
-              io/run.cpp io/run_thermal.cpp io/coupled.cpp)
+              io/results_checkpoint.cpp io/run.cpp io/run_thermal.cpp io/coupled.cpp)
   target_link_libraries(pbpm_solver_io PUBLIC pbpm_solver pbpm_structure_io PRIVATE tomlplusplus::tomlplusplus pbpm_fragments)
 else()
   message(STATUS "PelletBPM: toml++ not found, building without pbpm_solver_io and bpm-run")
