@@ -134,14 +134,17 @@ std::vector<Vec3d> Simulation<T>::wallForces() const {
 template <class T>
 void Simulation<T>::geometryChanged() {
   backend_->geometryChanged();
-  backend_->prime(stats_);
-  recordEvents();
-  energyBudget_ = std::max(energyBudget_, backend_->energies().total() + 1e-6 * energyCapacity());
+  reprime();
 }
 
 template <class T>
 void Simulation<T>::stateChanged() {
   backend_->stateChanged();
+  reprime();
+}
+
+template <class T>
+void Simulation<T>::reprime() {
   backend_->prime(stats_);
   recordEvents();
   energyBudget_ = std::max(energyBudget_, backend_->energies().total() + 1e-6 * energyCapacity());

@@ -115,6 +115,7 @@ public:
 private:
   void checkBlowup();
   void recordEvents();
+  void reprime();  // after the host changed the state: forces at dt = 0, events, the energy watch re-based
   double energyCapacity() const;
 
   Scene scene_;

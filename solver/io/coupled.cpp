@@ -80,8 +80,7 @@ void CoupledTransport<T>::afterStep(Simulation<T>& sim) {
 }
 
 template <class T>
-void CoupledTransport<T>::shrinkMechanics(Simulation<T>& sim) {
-  pass_->syncToHost();
+void CoupledTransport<T>::shrinkMechanics(Simulation<T>& sim) {  // after afterStep's syncToHost
   State<T>& m = sim.state();
   for (std::size_t k = 0; k < st_.size(); ++k) m.particles.radius[k] = T(st_.radius[k]);
   for (std::size_t b = 0; b < st_.bonds(); ++b) {
@@ -124,13 +123,6 @@ std::vector<FieldRef> CoupledTransport<T>::snapshotFields() {
   std::vector<FieldRef> f = fields_.particle(st_);
   f.push_back({"char_onset_time", "s", &st_.charOnset});
   return f;
-}
-
-template <class T>
-std::vector<std::string> CoupledTransport<T>::snapshotFieldNames() {
-  std::vector<std::string> n = TransportSnapshotFields::names();
-  n.push_back("char_onset_time");
-  return n;
 }
 
 template <class T>

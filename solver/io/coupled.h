@@ -33,7 +33,6 @@ public:
   // Columns and values (addTransportColumns) of a history row; downloads what it needs.
   void appendRow(std::vector<double>& row);
   std::vector<FieldRef> snapshotFields();  // TransportSnapshotFields + char_onset_time
-  static std::vector<std::string> snapshotFieldNames();
   const TransportState* state();  // synced, for the checkpoint
   bool conversionDone(double fraction);  // biomass below fraction of the initial, no moisture left
 

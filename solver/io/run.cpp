@@ -241,9 +241,9 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   const OutputSettings& out = cfg.output;
   if (cp) {
     continueOutputs(out, sim.dt(), sim.stepCount(), sim.time(), history, *writer, opt.restart,
-                    [&] {
-                      std::vector<std::string> n = ct ? CoupledTransport<T>::snapshotFieldNames() : std::vector<std::string>{};
-                      n.push_back("fragment");
+                    [&] {  // the names of the fields this run's snapshots carry
+                      std::vector<std::string> n;
+                      for (const FieldRef& f : fields()) n.push_back(f.name);
                       return n;
                     }());
   } else {

@@ -7,15 +7,8 @@ bin=$1; src=$2; dir=$3
 rm -rf "$dir"; mkdir -p "$dir"
 fail=0
 good=$src/data/scenes/validation/hertz-impact.toml
-expect2() {  # expect2 "text the message must contain" ... -- args...
-  local wants=()
-  while [ "$1" != "--" ]; do wants+=("$1"); shift; done; shift
-  "$bin" -q "$@" > "$dir/out.txt" 2> "$dir/err.txt"; local rc=$?
-  if [ $rc -ne 2 ]; then echo "FAIL (rc=$rc, expected 2): $*"; cat "$dir/err.txt"; fail=1; return; fi
-  for w in "${wants[@]}"; do
-    if ! grep -qF -- "$w" "$dir/err.txt"; then echo "FAIL (message lacks '$w'): $*"; cat "$dir/err.txt"; fail=1; fi
-  done
-}
+# shellcheck source=tests/apps/expect2.sh
+source "$(dirname "$0")/expect2.sh"
 # A copy of a good scene with one line replaced: variant NAME 'sed expression'.
 variant() { sed -e "$2" "$good" > "$dir/$1.toml"; }
 

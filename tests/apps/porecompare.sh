@@ -60,15 +60,9 @@ for sub, svgs in (("a", 3), ("b", 4)):
         assert len(zlib.decompress(idat)) == h * (3 * w + 1)
 print("porecompare: structure and snapshot agree; porosity CT %.4f model %.4f" % (a["porosity_ct"], a["porosity_model"]))
 PY
-expect2() {  # expect2 "text the message must contain" ... -- args...
-  local wants=()
-  while [ "$1" != "--" ]; do wants+=("$1"); shift; done; shift
-  "$pc" -q "$@" > "$dir/out.txt" 2> "$dir/err.txt"; local rc=$?
-  if [ $rc -ne 2 ]; then echo "FAIL (rc=$rc, expected 2): $*"; cat "$dir/err.txt"; fail=1; return; fi
-  for w in "${wants[@]}"; do
-    if ! grep -qF -- "$w" "$dir/err.txt"; then echo "FAIL (message lacks '$w'): $*"; cat "$dir/err.txt"; fail=1; fi
-  done
-}
+bin=$pc
+# shellcheck source=tests/apps/expect2.sh
+source "$(dirname "$0")/expect2.sh"
 expect2 "--structure" "--results" -- --mask "$dir/mask.vdb" --out "$dir/x"
 expect2 "exactly one" -- --mask "$dir/mask.vdb" --structure "$dir/s.h5" --results "$dir/r.h5" --out "$dir/x"
 expect2 "missing.h5" -- --mask "$dir/mask.vdb" --results "$dir/missing.h5" --out "$dir/x"
