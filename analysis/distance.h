@@ -4,8 +4,8 @@
 //
 // squaredDistance(m): for every voxel that is on in m, the squared Euclidean distance (in voxel
 // units, an exact integer) to the nearest voxel that is off; off voxels get 0. Voxels outside the
-// grid count as off (a pore is measured inside the volume). Felzenszwalb & Huttenlocher's lower
-// envelope of parabolas, one pass per axis, lines in parallel: O(voxels), exact.
+// grid count as off (a pore is measured inside the volume). The project's one distance transform,
+// imaging/distance_transform.h, on the complement.
 //
 // localThickness(m, d2): per on-voxel the diameter (voxels) of the largest ball inside m that
 // covers it: max over centres c with |x - c|^2 < d2(c) of 2 sqrt(d2(c)). Only the centres whose
@@ -18,10 +18,10 @@
 
 namespace pbpm {
 
-std::vector<std::uint32_t> squaredDistance(const BitMask& m);
+std::vector<float> squaredDistance(const BitMask& m);
 
 // Diameters in voxels (0 where m is off); d2 from squaredDistance(m).
-std::vector<float> localThickness(const BitMask& m, const std::vector<std::uint32_t>& d2);
+std::vector<float> localThickness(const BitMask& m, const std::vector<float>& d2);
 
 // Volume-weighted distribution of the local thickness over the on-voxels (diameters in m).
 struct PoreSizes {

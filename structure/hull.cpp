@@ -12,61 +12,18 @@
 
 #include "common/error.h"
 #include "common/progress.h"
+#include "imaging/distance_transform.h"
 #include "imaging/morphology.h"
 #include "imaging/voxelize.h"
 
 namespace pbpm {
 namespace {
 
-constexpr double kNone = 1e20;  // squared distance meaning "no feature voxel"
-
 std::string fmt(const char* f, double v) {
   char b[64];
   std::snprintf(b, sizeof b, f, v);
   return b;
 }
-
-// 1-D squared distance transform of sampled function f (Felzenszwalb & Huttenlocher, "Distance
-// transforms of sampled functions", Theory of Computing 8, 2012): d[q] = min_p (q - p)^2 + f[p].
-// The lower envelope of parabolas is kept in v (apexes) and z (interval bounds). Doubles, so that
-// kNone + q^2 stays far above every finite value.
-void dt1d(const double* f, int n, double* d, int* v, double* z) {
-  int k = 0;
-  v[0] = 0;
-  z[0] = -std::numeric_limits<double>::infinity();
-  z[1] = std::numeric_limits<double>::infinity();
-  for (int q = 1; q < n; ++q) {
-    double s;
-    for (;;) {
-      const int p = v[k];
-      s = ((f[q] + double(q) * q) - (f[p] + double(p) * p)) / (2.0 * (q - p));
-      if (s > z[k] || k == 0) break;
-      --k;
-    }
-    if (s <= z[k]) {  // k == 0 and the new parabola is below the first everywhere to the right
-      v[0] = q;
-      z[1] = std::numeric_limits<double>::infinity();
-      continue;
-    }
-    ++k;
-    v[k] = q;
-    z[k] = s;
-    z[k + 1] = std::numeric_limits<double>::infinity();
-  }
-  k = 0;
-  for (int q = 0; q < n; ++q) {
-    while (z[k + 1] < q) ++k;
-    const double dq = q - v[k];
-    d[q] = dq * dq + f[v[k]];
-  }
-}
-
-struct Scratch {
-  std::vector<double> f, d, z;
-  std::vector<int> v;
-  explicit Scratch(int n) : f(n), d(n), z(n + 1), v(n) {}
-  void run(int n) { dt1d(f.data(), n, d.data(), v.data(), z.data()); }
-};
 
 // Trilinear interpolation on a node grid; x is clamped into the grid box first.
 double trilinear(const GridGeometry& g, const std::vector<float>& sd, const double x[3], double grad[3]) {
@@ -154,47 +111,6 @@ BitMask downsample(const BitMask& fine, int f) {
 }
 
 }  // namespace
-
-void squaredDistanceTransform(const BitMask& feature, std::vector<float>& d) {
-  const GridGeometry& g = feature.geom;
-  const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
-  d.assign(g.count(), 0.0f);
-  if (g.count() == 0) return;
-  const int nmax = std::max({nx, ny, nz});
-  auto clampF = [](double v) { return float(std::min(v, kNone)); };
-  // x: rows are contiguous
-  tbb::parallel_for(tbb::blocked_range<int>(0, ny * nz, 256), [&](const auto& r) {
-    Scratch s(nmax);
-    for (int row = r.begin(); row < r.end(); ++row) {
-      const int j = row % ny, k = row / ny;
-      const std::uint64_t* w = feature.row(j, k);
-      for (int i = 0; i < nx; ++i) s.f[i] = ((w[i >> 6] >> (i & 63)) & 1u) ? 0.0 : kNone;
-      s.run(nx);
-      float* out = d.data() + g.index(0, j, k);
-      for (int i = 0; i < nx; ++i) out[i] = clampF(s.d[i]);
-    }
-  });
-  // y: within one z-plane
-  tbb::parallel_for(tbb::blocked_range<int>(0, nz, 1), [&](const auto& r) {
-    Scratch s(nmax);
-    for (int k = r.begin(); k < r.end(); ++k)
-      for (int i = 0; i < nx; ++i) {
-        for (int j = 0; j < ny; ++j) s.f[j] = d[g.index(i, j, k)];
-        s.run(ny);
-        for (int j = 0; j < ny; ++j) d[g.index(i, j, k)] = clampF(s.d[j]);
-      }
-  });
-  // z: one y at a time, all x of it
-  tbb::parallel_for(tbb::blocked_range<int>(0, ny, 1), [&](const auto& r) {
-    Scratch s(nmax);
-    for (int j = r.begin(); j < r.end(); ++j)
-      for (int i = 0; i < nx; ++i) {
-        for (int k = 0; k < nz; ++k) s.f[k] = d[g.index(i, j, k)];
-        s.run(nz);
-        for (int k = 0; k < nz; ++k) d[g.index(i, j, k)] = clampF(s.d[k]);
-      }
-  });
-}
 
 void validate(const HullParams& p) {
   const std::string w = "hull";

@@ -79,9 +79,4 @@ private:
   void finishGrid();
 };
 
-// Squared Euclidean distance transform on a dense grid (Felzenszwalb & Huttenlocher 2012): on
-// return d[v] = squared distance (in cells) from v to the nearest voxel with feature[v] set, or a
-// value >= 1e18 if there is none. Exposed for its test.
-void squaredDistanceTransform(const BitMask& feature, std::vector<float>& d);
-
 }  // namespace pbpm

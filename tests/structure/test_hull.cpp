@@ -7,6 +7,7 @@
 #include <random>
 
 #include "common/error.h"
+#include "imaging/distance_transform.h"
 #include "structure/hull.h"
 
 using namespace pbpm;
