@@ -1,6 +1,9 @@
 #include "coupling/imaging_area_provider.h"
 
 #include <algorithm>
+#include <array>
+#include <numeric>
+#include <unordered_map>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -12,73 +15,210 @@
 namespace pbpm {
 namespace {
 
+// The voxel grid of a set of particles on the lattice of voxel size h anchored at 0 (so that every
+// cluster's grid is a window of one global lattice): their bounding box plus the largest radius and
+// a voxel (detectSurface pads it further for the probe).
+GridGeometry latticeBox(const double* lo, const double* hi, double rmax, double h) {
+  GridGeometry g;
+  g.voxel_size = h;
+  for (int a = 0; a < 3; ++a) {
+    const double o = std::floor((lo[a] - rmax) / h) - 1;
+    g.origin[a] = o * h;
+    g.dims[a] = static_cast<int>(std::ceil((hi[a] + rmax) / h) + 1 - o) + 1;
+  }
+  return g;
+}
+
+struct UnionFind {
+  std::vector<std::uint32_t> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  bool join(std::uint32_t a, std::uint32_t b) {
+    a = find(a), b = find(b);
+    if (a == b) return false;
+    if (a > b) std::swap(a, b);
+    parent[b] = a;
+    return true;
+  }
+};
+
+}  // namespace
+
+std::vector<std::uint32_t> surfaceClusters(const AreaQuery& q, double reach) {
+  const std::size_t n = q.position->size();
+  UnionFind uf(n);
+  for (std::size_t b = 0; b < q.pair->size(); ++b)
+    if ((*q.intact)[b]) uf.join((*q.pair)[b].i, (*q.pair)[b].j);
+  // 1. spheres closer than 2 reach (their dilations could touch): a hashed cell grid (cells of
+  //    2 rmax + 2 reach; the cloud may span metres once fragments fly off).
+  double rmax = 0;
+  for (std::size_t k = 0; k < n; ++k) rmax = std::max(rmax, (*q.radius)[k]);
+  const double cell = 2 * rmax + 2 * reach;
+  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells;
+  auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return (std::uint64_t(i + (1 << 20)) << 42) | (std::uint64_t(j + (1 << 20)) << 21) | std::uint64_t(k + (1 << 20));
+  };
+  std::vector<std::array<std::int64_t, 3>> c(n);
+  for (std::size_t p = 0; p < n; ++p) {
+    const Vec3d& x = (*q.position)[p];
+    c[p] = {std::int64_t(std::floor(x.x / cell)), std::int64_t(std::floor(x.y / cell)), std::int64_t(std::floor(x.z / cell))};
+    for (auto& v : c[p]) v = std::clamp<std::int64_t>(v, -(1 << 20) + 2, (1 << 20) - 2);
+    cells[key(c[p][0], c[p][1], c[p][2])].push_back(std::uint32_t(p));
+  }
+  for (std::size_t p = 0; p < n; ++p) {
+    const Vec3d& x = (*q.position)[p];
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const auto it = cells.find(key(c[p][0] + dx, c[p][1] + dy, c[p][2] + dz));
+          if (it == cells.end()) continue;
+          for (const std::uint32_t o : it->second) {
+            if (o <= p) continue;
+            const Vec3d& y = (*q.position)[o];
+            const double d = std::sqrt((x.x - y.x) * (x.x - y.x) + (x.y - y.y) * (x.y - y.y) + (x.z - y.z) * (x.z - y.z));
+            if (d - (*q.radius)[p] - (*q.radius)[o] < 2 * reach) uf.join(std::uint32_t(p), o);
+          }
+        }
+  }
+  // 2. clusters whose boxes (grown by the reach) overlap are one: a cluster inside another's box
+  //    may sit in a closed cavity of it, which only a common flood fill can tell.
+  for (bool merged = true; merged;) {
+    merged = false;
+    std::unordered_map<std::uint32_t, std::array<double, 6>> box;
+    for (std::size_t p = 0; p < n; ++p) {
+      const Vec3d& x = (*q.position)[p];
+      const double r = (*q.radius)[p] + reach;
+      auto [it, fresh] = box.try_emplace(uf.find(std::uint32_t(p)), std::array<double, 6>{x.x - r, x.y - r, x.z - r, x.x + r, x.y + r, x.z + r});
+      auto& b = it->second;
+      b = {std::min(b[0], x.x - r), std::min(b[1], x.y - r), std::min(b[2], x.z - r),
+           std::max(b[3], x.x + r), std::max(b[4], x.y + r), std::max(b[5], x.z + r)};
+    }
+    std::vector<std::pair<std::array<double, 6>, std::uint32_t>> order;
+    order.reserve(box.size());
+    for (const auto& [root, b] : box) order.push_back({b, root});
+    std::sort(order.begin(), order.end());  // by the lower x bound: sweep
+    std::vector<std::size_t> active;
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      const auto& b = order[k].first;
+      std::erase_if(active, [&](std::size_t a) { return order[a].first[3] < b[0]; });
+      for (const std::size_t a : active) {
+        const auto& o = order[a].first;
+        if (o[4] >= b[1] && b[4] >= o[1] && o[5] >= b[2] && b[5] >= o[2])
+          merged |= uf.join(order[a].second, order[k].second);
+      }
+      active.push_back(k);
+    }
+  }
+  std::vector<std::uint32_t> label(n);
+  for (std::size_t p = 0; p < n; ++p) label[p] = uf.find(std::uint32_t(p));
+  return label;
+}
+
+namespace {
+
 class ImagingAreaProvider final : public ExternalAreaProvider {
 public:
-  ImagingAreaProvider(double voxelSize, double probe) : h_(voxelSize) { opt_.probeDiameter = probe; }
+  ImagingAreaProvider(double voxelSize, double probe, bool clustered) : h_(voxelSize), clustered_(clustered) {
+    opt_.probeDiameter = probe;
+  }
 
   std::vector<double> areas(const AreaQuery& q) override {
     const std::size_t n = q.position->size();
     if (n == 0) return {};
-    // The grid: the particles' bounding box plus the largest radius and a voxel, on the lattice
-    // of voxel size h (detectSurface pads it further for the probe).
+    ++calls_;
+    std::vector<double> area(n, 0.0);
+    if (!clustered_) {
+      std::vector<std::uint32_t> all(n);
+      std::iota(all.begin(), all.end(), 0u);
+      detect(q, all, area);
+      clusters_ = 1;
+      return area;
+    }
+    // Particles far apart (fragments that flew off) do not share a grid: the grid of their common
+    // bounding box grows with the cube of the distance (a 10 cm cloud of 24 um voxels is 10^11
+    // voxels). Each cluster of spheres whose dilations could touch gets its own window of the
+    // same lattice; the result is the whole-domain one (test_area_provider compares them).
+    const double reach = (probeRadiusVoxels(opt_.probeDiameter, h_) + 3) * h_;
+    const std::vector<std::uint32_t> label = surfaceClusters(q, reach);
+    std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> members;
+    for (std::size_t p = 0; p < n; ++p) members[label[p]].push_back(std::uint32_t(p));
+    std::vector<std::uint32_t> roots;
+    for (const auto& [root, m] : members) roots.push_back(root);
+    std::sort(roots.begin(), roots.end());
+    clusters_ = roots.size();
+    for (const std::uint32_t root : roots) detect(q, members[root], area);
+    return area;
+  }
+
+  std::string describe() const override {
+    char b[200];
+    std::snprintf(b, sizeof b,
+                  "imaging surface detection (Sect. 2.5.2), voxel %.3g um, probe %.3g um, %d calls, %zu clusters in the last",
+                  h_ * 1e6, opt_.probeDiameter * 1e6, calls_, clusters_);
+    return b;
+  }
+
+private:
+  // The surface of the particles `ids` (and the intact bonds between them) on their own grid.
+  void detect(const AreaQuery& q, const std::vector<std::uint32_t>& ids, std::vector<double>& area) {
+    const std::size_t m = ids.size();
     double lo[3], hi[3], rmax = 0;
     for (int a = 0; a < 3; ++a) lo[a] = std::numeric_limits<double>::infinity(), hi[a] = -lo[a];
-    for (std::size_t k = 0; k < n; ++k) {
-      const Vec3d& x = (*q.position)[k];
+    local_.assign(q.position->size(), kNone);
+    pos_.resize(3 * m);
+    rad_.resize(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      const Vec3d& x = (*q.position)[ids[k]];
       const double c[3] = {x.x, x.y, x.z};
-      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]);
-      rmax = std::max(rmax, (*q.radius)[k]);
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]), pos_[3 * k + a] = c[a];
+      rad_[k] = (*q.radius)[ids[k]];
+      rmax = std::max(rmax, rad_[k]);
+      local_[ids[k]] = std::uint32_t(k);
     }
-    GridGeometry g;
-    g.voxel_size = h_;
-    for (int a = 0; a < 3; ++a) {
-      const double o = std::floor((lo[a] - rmax) / h_) - 1;
-      g.origin[a] = o * h_;
-      g.dims[a] = static_cast<int>(std::ceil((hi[a] + rmax) / h_) + 1 - o) + 1;
-    }
-    pos_.resize(3 * n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const Vec3d& x = (*q.position)[k];
-      pos_[3 * k] = x.x, pos_[3 * k + 1] = x.y, pos_[3 * k + 2] = x.z;
-    }
+    const GridGeometry g = latticeBox(lo, hi, rmax, h_);
     pair_.clear();
     bondRadius_.clear();
     for (std::size_t b = 0; b < q.pair->size(); ++b) {
       if (!(*q.intact)[b]) continue;
-      pair_.push_back((*q.pair)[b].i);
-      pair_.push_back((*q.pair)[b].j);
+      const std::uint32_t i = local_[(*q.pair)[b].i], j = local_[(*q.pair)[b].j];
+      if (i == kNone || j == kNone) continue;  // an intact bond joins one cluster
+      pair_.push_back(i);
+      pair_.push_back(j);
       bondRadius_.push_back((*q.bondRadius)[b]);
     }
-    const ParticlesView particles{pos_.data(), q.radius->data(), n};
+    const ParticlesView particles{pos_.data(), rad_.data(), m};
     const BondsView bonds{pair_.data(), bondRadius_.data(), bondRadius_.size()};
     Voxelization v = voxelize(g, particles, bonds, nullptr);
     BitMask occupied = std::move(v.particle);
     orInPlace(occupied, v.bond);
     v = Voxelization();
     const Surface surf = detectSurface(occupied, opt_, nullptr);
-    ++calls_;
-    return externalAreas(surf, particles);
+    const std::vector<double> a = externalAreas(surf, particles);
+    for (std::size_t k = 0; k < m; ++k) area[ids[k]] = a[k];
   }
 
-  std::string describe() const override {
-    char b[160];
-    std::snprintf(b, sizeof b, "imaging surface detection (Sect. 2.5.2), voxel %.3g um, probe %.3g um, %d calls",
-                  h_ * 1e6, opt_.probeDiameter * 1e6, calls_);
-    return b;
-  }
-
-private:
+  static constexpr std::uint32_t kNone = 0xffffffffu;
   double h_;
+  bool clustered_;
   SurfaceOptions opt_;
-  std::vector<double> pos_, bondRadius_;
+  std::vector<double> pos_, rad_, bondRadius_;
   std::vector<std::int64_t> pair_;
+  std::vector<std::uint32_t> local_;
   int calls_ = 0;
+  std::size_t clusters_ = 0;
 };
 
 }  // namespace
 
 std::unique_ptr<ExternalAreaProvider> makeImagingAreaProvider(double voxelSize, double probeDiameter) {
-  return std::make_unique<ImagingAreaProvider>(voxelSize, probeDiameter);
+  return std::make_unique<ImagingAreaProvider>(voxelSize, probeDiameter, true);
+}
+
+std::unique_ptr<ExternalAreaProvider> makeWholeDomainAreaProvider(double voxelSize, double probeDiameter) {
+  return std::make_unique<ImagingAreaProvider>(voxelSize, probeDiameter, false);
 }
 
 }  // namespace pbpm

@@ -17,10 +17,13 @@ DEADLINE=$((T0 + ${BUDGET_S:-560}))
 : "${SCENE:?SCENE=scene.toml}" "${STRUCTURE:?STRUCTURE=structure.h5}"
 # shellcheck disable=SC1091
 source .device-debs/unpack.sh > "$OUT/unpack.log" 2>&1 || { echo "unpack failed"; exit 1; }
-CLI=${CLI11_DIR:-$PWD/.scratch-transport/usr/share/cmake/CLI11}
+# CLI11 and toml++ come from .device-debs (EXTRA_DEBS="libtomlplusplus-dev libtomlplusplus3 libcli11-dev"
+# ../shared/gpu/fetch-debs.sh) through the prefix path, or CLI11_DIR names another CLI11 CMake package.
+CLI_FLAG=""
+[ -n "${CLI11_DIR:-}" ] && CLI_FLAG="-DCLI11_DIR=$CLI11_DIR"
 # shellcheck disable=SC2086
 cmake -S . -B build-gpu -G Ninja -DCMAKE_BUILD_TYPE=Release -DPELLETBPM_IMAGING=OFF -DPELLETBPM_BENCH=OFF \
-  -DCLI11_DIR="$CLI" $DEPS_CMAKE_FLAGS > "$OUT/configure.log" 2>&1 || { tail -20 "$OUT/configure.log"; exit 1; }
+  $CLI_FLAG $DEPS_CMAKE_FLAGS > "$OUT/configure.log" 2>&1 || { tail -20 "$OUT/configure.log"; exit 1; }
 TESTS=${TESTS:-"test_cuda_backend test_cuda_transport test_neighbor test_area_provider test_transport_runs"}
 [ -n "${SKIP_TESTS:-}" ] && TESTS=""
 # shellcheck disable=SC2086

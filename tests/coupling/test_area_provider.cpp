@@ -57,6 +57,66 @@ TEST(ImagingAreaProvider, ContactsAndBondsChangeTheAreas) {
   EXPECT_EQ(p->areas({&x, &r, &pairs, &rb, &broken}), apart);
 }
 
+// Fragments that fly off do not share the pellet's grid (a 10 cm cloud of 24 um voxels would be
+// 10^11 voxels; session 10's GPU run spent 39 s per detection there). A bonded 4 x 4 x 4 block, a
+// particle 60 um off its face (within the probe's reach: same cluster), a lone particle 2 mm away
+// and a bonded pair 3 mm away: three clusters, and the same areas as one grid around everything.
+// Tolerance: the windows sit on the same lattice, but a voxel centre is computed from a different
+// origin, so one voxel in a few thousand may flip at a sphere's edge: <= 2 voxel areas per
+// particle, 1e-4 of the total.
+TEST(ImagingAreaProvider, FarClustersGetTheirOwnGridWithTheSameAreas) {
+  std::vector<Vec3d> x;
+  std::vector<double> r;
+  std::vector<ParticlePair> pairs;
+  std::vector<double> rb;
+  const double R = 130e-6, s = 262e-6;
+  for (int k = 0; k < 4; ++k)
+    for (int j = 0; j < 4; ++j)
+      for (int i = 0; i < 4; ++i) {
+        x.push_back({i * s, j * s, k * s});
+        r.push_back(R);
+      }
+  for (std::uint32_t p = 0; p < 64; ++p) {
+    if (p % 4 != 3) pairs.push_back({p, p + 1}), rb.push_back(60e-6);
+    if ((p / 4) % 4 != 3) pairs.push_back({p, p + 4}), rb.push_back(60e-6);
+    if (p / 16 != 3) pairs.push_back({p, p + 16}), rb.push_back(60e-6);
+  }
+  x.push_back({3 * s + 2 * R + 60e-6, 1.5 * s, 1.5 * s}), r.push_back(R);  // 64: near the face
+  x.push_back({-2e-3, 0, 0}), r.push_back(R);                               // 65: alone
+  x.push_back({0, 3e-3, 0}), r.push_back(R);                                // 66-67: a pair
+  x.push_back({0, 3e-3 + 2 * R + 20e-6, 0}), r.push_back(R);
+  pairs.push_back({66, 67}), rb.push_back(80e-6);
+  const std::vector<std::uint8_t> intact(pairs.size(), 1);
+  const AreaQuery q{&x, &r, &pairs, &rb, &intact};
+  const std::vector<std::uint32_t> label = surfaceClusters(q, (4 + 3) * 12e-6);
+  for (int p = 0; p < 65; ++p) EXPECT_EQ(label[p], 0u) << p;
+  EXPECT_EQ(label[65], 65u);
+  EXPECT_EQ(label[66], 66u);
+  EXPECT_EQ(label[67], 66u);
+  const auto clustered = makeImagingAreaProvider(12e-6, 100e-6);
+  const std::vector<double> a = clustered->areas(q);
+  const std::vector<double> ref = makeWholeDomainAreaProvider(12e-6, 100e-6)->areas(q);
+  EXPECT_NE(clustered->describe().find("3 clusters"), std::string::npos) << clustered->describe();
+  double total = 0, refTotal = 0, worst = 0;
+  for (std::size_t p = 0; p < x.size(); ++p) {
+    total += a[p], refTotal += ref[p];
+    worst = std::max(worst, std::fabs(a[p] - ref[p]));
+  }
+  std::printf("clustered vs one grid: total %.6e vs %.6e m^2, worst particle %.2f voxel areas\n", total, refTotal,
+              worst / (12e-6 * 12e-6));
+  EXPECT_LE(worst, 2 * 12e-6 * 12e-6);
+  EXPECT_NEAR(total, refTotal, 1e-4 * refTotal);
+  EXPECT_GT(a[64], 0.0);
+  // A flier 1 m away (one grid would need 10^14 voxels): the block's areas do not change and the
+  // flier gets a lone sphere's.
+  std::vector<Vec3d> far = x;
+  std::vector<double> farR = r;
+  far.push_back({1.0, 0.5, -0.7}), farR.push_back(R);
+  const std::vector<double> b = clustered->areas({&far, &farR, &pairs, &rb, &intact});
+  for (std::size_t p = 0; p < x.size(); ++p) EXPECT_EQ(b[p], a[p]) << p;
+  EXPECT_EQ(b.back(), areasOf({{0, 0, 0}}, {R}, {}, {})[0]);
+}
+
 // A coupled run with a surface update every 0.05 s: the updates happen and are reported.
 TEST(ImagingAreaProvider, CoupledRunReDetectsTheSurface) {
   const std::filesystem::path dir = test::scratchDir("pbpm_area_provider_");
