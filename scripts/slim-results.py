@@ -9,7 +9,7 @@ slim file as it reads the full one; the float32 fields agree to ~1e-7 relative).
 
 Used to bring the final state of a GPU run back through a size-limited channel.
 
-Usage: slim-results.py RESULTS.h5 OUT.h5 [--snapshots ends|last|all|i,j,k]   (default ends: the first and the last)   (needs h5py, numpy)
+Usage: slim-results.py RESULTS.h5 OUT.h5 [--snapshots ends|last|all|i,j,k] [--no-events]   (default ends: the first and the last)   (needs h5py, numpy)
 """
 import sys
 
@@ -33,7 +33,7 @@ def put(dst, name, data, dtype=None):
                            chunks=True)
 
 
-def main(src_path, dst_path, which):
+def main(src_path, dst_path, which, events=True):
     src = h5py.File(src_path, "r")
     names = sorted(src["/snapshots"].keys()) if "/snapshots" in src else []
     if which == "ends":
@@ -55,7 +55,7 @@ def main(src_path, dst_path, which):
                     put(h, k, d[...])
         pair = src["/topology/bond_pair"][...]
         put(dst, "/topology/bond_pair", pair, np.int32 if pair.max(initial=0) < 2**31 else None)
-        if "/events" in src:
+        if events and "/events" in src:
             for grp in src["/events"].values():
                 for k, d in grp.items():
                     a = d[...]
@@ -82,6 +82,7 @@ if __name__ == "__main__":
     if len(sys.argv) < 3:
         sys.exit(__doc__)
     which = "ends"
-    if len(sys.argv) >= 5 and sys.argv[3] == "--snapshots":
-        which = sys.argv[4]
-    main(sys.argv[1], sys.argv[2], which)
+    args = sys.argv[3:]
+    if "--snapshots" in args:
+        which = args[args.index("--snapshots") + 1]
+    main(sys.argv[1], sys.argv[2], which, "--no-events" not in args)

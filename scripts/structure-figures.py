@@ -69,6 +69,9 @@ def main(path, outdir):
     yc = 0.5 * (x0[:, 1].min() + x0[:, 1].max())
     zr = np.ptp(x0[:, 2]) * 1e3 + 0.5
     xr = np.ptp(x0[:, 0]) * 1e3 + 0.5
+    # the initial pellet's box (+ 15 %): fragments that flew off would otherwise set the axes
+    zlim = (x0[:, 2].min() * 1e3 - 0.15 * zr, x0[:, 2].max() * 1e3 + 0.15 * zr)
+    xlim = (x0[:, 0].min() * 1e3 - 0.15 * xr, x0[:, 0].max() * 1e3 + 0.15 * xr)
     panel_w = 5.0 if zr > xr else 3.5
     panel_h = max(1.6, panel_w * xr / zr + 0.6)
     fig, ax = plt.subplots(len(pick), 3, figsize=(3 * panel_w, panel_h * len(pick)), squeeze=False)
@@ -94,6 +97,8 @@ def main(path, outdir):
         ax[row, 2].scatter(ev_x[bslab, 2] * 1e3, ev_x[bslab, 0] * 1e3, s=1.5, c="crimson", linewidths=0)
         ax[row, 2].set_title(f"broken bonds {done.sum() / nbonds * 100:.1f} %, t = {ts:.2f} s", fontsize=9)
         for c in range(3):
+            ax[row, c].set_xlim(*zlim)
+            ax[row, c].set_ylim(*xlim)
             ax[row, c].set_aspect("equal")
             ax[row, c].set_xlabel("z [mm]", fontsize=8)
             ax[row, c].set_ylabel("x [mm]", fontsize=8)
@@ -112,13 +117,17 @@ def main(path, outdir):
     if "char_onset_time" in last["particles"]:
         onset = last["particles/char_onset_time"][()]
         a, b = onset[pair[ev_b, 0]], onset[pair[ev_b, 1]]
-        bond_onset = np.where(a < 0, b, np.where(b < 0, a, np.minimum(a, b)))
-        dt = ev_t - bond_onset
-        before = (bond_onset < 0) | (dt < 0)
-        within = ~before & (dt <= 0.5)
-        stats["breakages_within_0.5s_after_char_onset"] = float(within.mean()) if len(ev_t) else 0.0
-        stats["breakages_before_char_onset"] = float(before.mean()) if len(ev_t) else 0.0
-        stats["median_delay_after_char_onset_s"] = float(np.median(dt[~before])) if (~before).any() else None
+        # the bond's onset: the earlier of its particles' (the run summary's rule); also the later
+        # particle's, and the delay quantiles, since the paper does not say which
+        for key, bond_onset in (("", np.where(a < 0, b, np.where(b < 0, a, np.minimum(a, b)))),
+                                ("_later_particle", np.where((a < 0) | (b < 0), -1.0, np.maximum(a, b)))):
+            dt = ev_t - bond_onset
+            before = (bond_onset < 0) | (dt < 0)
+            within = ~before & (dt <= 0.5)
+            stats["breakages_within_0.5s_after_char_onset" + key] = float(within.mean()) if len(ev_t) else 0.0
+            stats["breakages_before_char_onset" + key] = float(before.mean()) if len(ev_t) else 0.0
+            if (~before).any():
+                stats["delay_after_char_onset_q10_q50_q90_s" + key] = [float(v) for v in np.quantile(dt[~before], [0.1, 0.5, 0.9])]
     if "fragments" in h:
         stats["final_fragments"] = int(h["fragments"][-1])
         stats["final_largest_fragment_fraction"] = float(h["largest_fragment_fraction"][-1])
