@@ -8,6 +8,7 @@
 #include "common/error.h"
 #include "common/sha256.h"
 #include "solver/io/results_h5.h"
+#include "solver/conversion/transport_fields.h"
 #include "solver/io/results_h5_detail.h"
 
 // Checkpoints of the results file (docs/results.md "/checkpoint"): two slots with a checksum,
@@ -37,11 +38,8 @@ std::string checkpointChecksum(const State<double>& s, const TransportState* t) 
   for (const auto& w : s.walls.plane) one(w.point), one(w.normal), one(w.velocity);
   add(s.walls.material), add(s.wallShear), add(s.contacts.pair), add(s.contacts.shear);
   if (t) {
-    one(t->time), one(t->step), one(t->heatIn), one(t->sensible), one(t->latent), one(t->reaction), one(t->evaporated),
-        one(t->volatiles), one(t->lastLimit), one(t->surfaceBroken), one(t->surfaceTime);
-    add(t->temperature), add(t->moisture), add(t->biomass), add(t->charMass), add(t->porosity), add(t->radius),
-        add(t->externalArea), add(t->area0), add(t->bondRadius), add(t->bondLength), add(t->bondIntact),
-        add(t->charOnset);
+    forEachTransportScalar(*t, [&](const char*, const auto& x) { one(x); });
+    forEachTransportField(*t, [&](const char*, const char*, const auto& v, FieldOn, bool) { add(v); });
   }
   return h.hex();
 }
@@ -148,29 +146,12 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
   put(cg, "shear", s.contacts.shear, "m", true);
   if (t) {
     Hid tg = group(c, "transport");
-    scalarAttr<double>(tg, "time", t->time);
-    scalarAttr<std::uint64_t>(tg, "step", t->step);
-    scalarAttr<double>(tg, "heat_in", t->heatIn);
-    scalarAttr<double>(tg, "sensible", t->sensible);
-    scalarAttr<double>(tg, "latent", t->latent);
-    scalarAttr<double>(tg, "reaction", t->reaction);
-    scalarAttr<double>(tg, "evaporated", t->evaporated);
-    scalarAttr<double>(tg, "volatiles", t->volatiles);
-    scalarAttr<double>(tg, "last_limit", t->lastLimit);
-    scalarAttr<std::uint64_t>(tg, "surface_broken", t->surfaceBroken);
-    scalarAttr<double>(tg, "surface_time", t->surfaceTime);
-    put(tg, "temperature", t->temperature, "K", true);
-    put(tg, "moisture_mass", t->moisture, "kg", true);
-    put(tg, "biomass_mass", t->biomass, "kg", true);
-    put(tg, "char_mass", t->charMass, "kg", true);
-    put(tg, "porosity", t->porosity, "1", true);
-    put(tg, "radius", t->radius, "m", true);
-    put(tg, "external_area", t->externalArea, "m^2", true);
-    put(tg, "area0", t->area0, "m^2", true);
-    put(tg, "bond_radius", t->bondRadius, "m", true);
-    put(tg, "bond_length", t->bondLength, "m", true);
-    put(tg, "bond_intact", t->bondIntact, "1", true);
-    if (!t->charOnset.empty()) put(tg, "char_onset_time", t->charOnset, "s", true);
+    forEachTransportScalar(*t, [&](const char* name, const auto& x) {
+      scalarAttr<std::decay_t<decltype(x)>>(tg, name, x);
+    });
+    forEachTransportField(*t, [&](const char* name, const char* unit, const auto& v, FieldOn, bool optional) {
+      if (!(optional && v.empty())) put(tg, name, v, unit, true);
+    });
   } else if (H5Lexists(c, "transport", H5P_DEFAULT) > 0) {
     H5Ldelete(c, "transport", H5P_DEFAULT);
   }
@@ -293,29 +274,12 @@ Checkpoint readCheckpoint(const std::string& path) {
   if (r.exists(C + "/transport")) {
     const std::string T = C + "/transport";
     TransportState t;
-    t.time = r.attr<double>(T, "time");
-    t.step = r.attr<std::uint64_t>(T, "step");
-    t.heatIn = r.attr<double>(T, "heat_in");
-    t.sensible = r.attr<double>(T, "sensible");
-    t.latent = r.attr<double>(T, "latent");
-    t.reaction = r.attr<double>(T, "reaction");
-    t.evaporated = r.attr<double>(T, "evaporated");
-    t.volatiles = r.attr<double>(T, "volatiles");
-    t.lastLimit = r.attr<double>(T, "last_limit");
-    t.surfaceBroken = r.attr<std::uint64_t>(T, "surface_broken");
-    t.surfaceTime = r.attr<double>(T, "surface_time");
-    t.temperature = r.read<double>(T + "/temperature", 0, n);
-    t.moisture = r.read<double>(T + "/moisture_mass", 0, n);
-    t.biomass = r.read<double>(T + "/biomass_mass", 0, n);
-    t.charMass = r.read<double>(T + "/char_mass", 0, n);
-    t.porosity = r.read<double>(T + "/porosity", 0, n);
-    t.radius = r.read<double>(T + "/radius", 0, n);
-    t.externalArea = r.read<double>(T + "/external_area", 0, n);
-    t.area0 = r.read<double>(T + "/area0", 0, n);
-    t.bondRadius = r.read<double>(T + "/bond_radius", 0, m);
-    t.bondLength = r.read<double>(T + "/bond_length", 0, m);
-    t.bondIntact = r.read<std::uint8_t>(T + "/bond_intact", 0, m);
-    if (r.exists(T + "/char_onset_time")) t.charOnset = r.read<double>(T + "/char_onset_time", 0, n);
+    forEachTransportScalar(t, [&](const char* name, auto& x) { x = r.attr<std::decay_t<decltype(x)>>(T, name); });
+    forEachTransportField(t, [&](const char* name, const char*, auto& v, FieldOn on, bool optional) {
+      const std::string d = T + "/" + name;
+      if (optional && !r.exists(d)) return;
+      v = r.read<typename std::decay_t<decltype(v)>::value_type>(d, 0, on == FieldOn::Particle ? n : m);
+    });
     t.pair = b.pair;  // the transport's bonds are the mechanics' (same order)
     cp.transport = std::move(t);
   }

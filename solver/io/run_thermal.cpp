@@ -10,6 +10,7 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/progress.h"
+#include "solver/conversion/transport_fields.h"
 #include "solver/io/run_util.h"
 
 namespace pbpm {
@@ -73,7 +74,10 @@ std::vector<FieldRef> TransportSnapshotFields::particle(const TransportState& st
 }
 
 std::vector<std::string> TransportSnapshotFields::names() {
-  return {"temperature", "moisture_mass", "biomass_mass", "char_mass", "char_fraction", "porosity", "external_area"};
+  TransportSnapshotFields f;
+  std::vector<std::string> n;
+  for (const FieldRef& r : f.particle(TransportState{})) n.push_back(r.name);
+  return n;
 }
 
 void restoreTransport(TransportState& st, const TransportState& saved, const std::string& where) {
@@ -81,25 +85,10 @@ void restoreTransport(TransportState& st, const TransportState& saved, const std
     throw InputError(where + ": its transport state has " + std::to_string(saved.size()) + " particles and " +
                      std::to_string(saved.bonds()) + " bonds; the scene has " + std::to_string(st.size()) + " and " +
                      std::to_string(st.bonds()));
-  st.temperature = saved.temperature;
-  st.moisture = saved.moisture;
-  st.biomass = saved.biomass;
-  st.charMass = saved.charMass;
-  st.porosity = saved.porosity;
-  st.radius = saved.radius;
-  st.externalArea = saved.externalArea;
-  st.area0 = saved.area0;
-  st.bondRadius = saved.bondRadius;
-  st.bondLength = saved.bondLength;
-  st.bondIntact = saved.bondIntact;
-  st.charOnset = saved.charOnset.empty() ? std::vector<double>(st.size(), -1.0) : saved.charOnset;
-  st.heatIn = saved.heatIn, st.sensible = saved.sensible, st.latent = saved.latent, st.reaction = saved.reaction;
-  st.evaporated = saved.evaporated, st.volatiles = saved.volatiles;
-  st.time = saved.time;
-  st.step = saved.step;
-  st.lastLimit = saved.lastLimit;
-  st.surfaceBroken = saved.surfaceBroken;
-  st.surfaceTime = saved.surfaceTime;
+  // every field and scalar a checkpoint carries (solver/conversion/transport_fields.h)
+  forEachTransportFieldMember([&](const char*, const char*, auto member, FieldOn, bool) { st.*member = saved.*member; });
+  forEachTransportScalarMember([&](const char*, auto member) { st.*member = saved.*member; });
+  if (st.charOnset.empty()) st.charOnset.assign(st.size(), -1.0);  // a file from before char_onset_time
 }
 
 double transportTimestep(const RunConfig& cfg, const TransportLimit& limit) {

@@ -1,0 +1,70 @@
+#pragma once
+// The one list of what a transport state carries across a restart: every evolving per-particle and
+// per-bond field of TransportState with its dataset name and unit, and every scalar (balances,
+// clocks, the surface triggers). The checkpoint writer, reader and checksum
+// (solver/io/results_checkpoint.cpp) and the restore into a fresh state (run_thermal.cpp) walk it,
+// so a new field is added here once. The order is the file's and the checksum's: append, never
+// reorder (a reordered list would reject every earlier checkpoint's checksum).
+//
+// What is not listed is rebuilt from the scene at a restart: the t = 0 references (mass0,
+// moisture0, biomass0, radius0, bondRadius0, bondLength0), the bond pairs (the mechanics'), the
+// positions (the mechanics') and areaScale.
+#include <cstdint>
+#include <vector>
+
+#include "solver/conversion/transport.h"
+
+namespace pbpm {
+
+enum class FieldOn { Particle, Bond };
+
+// f(name, unit, member pointer, FieldOn, optional): optional fields may be missing from older
+// files (char_onset_time: empty means "no onset yet" for every particle).
+template <class F>
+void forEachTransportFieldMember(F&& f) {
+  using S = TransportState;
+  f("temperature", "K", &S::temperature, FieldOn::Particle, false);
+  f("moisture_mass", "kg", &S::moisture, FieldOn::Particle, false);
+  f("biomass_mass", "kg", &S::biomass, FieldOn::Particle, false);
+  f("char_mass", "kg", &S::charMass, FieldOn::Particle, false);
+  f("porosity", "1", &S::porosity, FieldOn::Particle, false);
+  f("radius", "m", &S::radius, FieldOn::Particle, false);
+  f("external_area", "m^2", &S::externalArea, FieldOn::Particle, false);
+  f("area0", "m^2", &S::area0, FieldOn::Particle, false);
+  f("bond_radius", "m", &S::bondRadius, FieldOn::Bond, false);
+  f("bond_length", "m", &S::bondLength, FieldOn::Bond, false);
+  f("bond_intact", "1", &S::bondIntact, FieldOn::Bond, false);
+  f("char_onset_time", "s", &S::charOnset, FieldOn::Particle, true);
+}
+
+// f(name, member pointer): the scalars (attributes of /checkpoint/transport).
+template <class F>
+void forEachTransportScalarMember(F&& f) {
+  using S = TransportState;
+  f("time", &S::time);
+  f("step", &S::step);
+  f("heat_in", &S::heatIn);
+  f("sensible", &S::sensible);
+  f("latent", &S::latent);
+  f("reaction", &S::reaction);
+  f("evaporated", &S::evaporated);
+  f("volatiles", &S::volatiles);
+  f("last_limit", &S::lastLimit);
+  f("surface_broken", &S::surfaceBroken);
+  f("surface_time", &S::surfaceTime);
+}
+
+// The same on one state: f(name, unit, vector&, FieldOn, optional) and f(name, scalar&); S is
+// TransportState or const TransportState.
+template <class S, class F>
+void forEachTransportField(S& s, F&& f) {
+  forEachTransportFieldMember([&](const char* name, const char* unit, auto member, FieldOn on, bool optional) {
+    f(name, unit, s.*member, on, optional);
+  });
+}
+template <class S, class F>
+void forEachTransportScalar(S& s, F&& f) {
+  forEachTransportScalarMember([&](const char* name, auto member) { f(name, s.*member); });
+}
+
+}  // namespace pbpm
