@@ -58,26 +58,57 @@ MetaHeader scanMetaHeader(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, "cannot be opened");
   MetaHeader m;
-  bool special = false;  // compressed, HeaderSize or a file list: leave the checks to ITK
-  std::string line, data;
+  std::string line, data, ndims, dimSize, headerSize = "0", type;
   for (int n = 0; n < 1000 && data.empty() && std::getline(in, line); ++n) {
     const auto eq = line.find('=');
     if (eq == std::string::npos) continue;
     const std::string key = trim(line.substr(0, eq)), val = trim(line.substr(eq + 1));
     if (key == "ElementSpacing" || key == "ElementSize") m.hasSpacing = true;
-    else if (key == "CompressedData") special |= lower(val) == "true";
-    else if (key == "HeaderSize") special = true;
+    else if (key == "CompressedData") m.compressed = lower(val) == "true";
+    else if (key == "HeaderSize") headerSize = val;
+    else if (key == "NDims") ndims = val;
+    else if (key == "DimSize") dimSize = val;
+    else if (key == "ElementType") type = val;
+    else if (key == "BinaryDataByteOrderMSB" || key == "ElementByteOrderMSB") m.msb = lower(val) == "true";
     else if (key == "ElementDataFile") data = val;  // always the last header line
   }
-  if (data.empty() || special || lower(data).rfind("list", 0) == 0 || data.find_first_of("% ") != std::string::npos)
-    return m;
+  // What ITK's reader loops on (NDims = -3 never returns) or reads wrongly is refused here.
+  const auto integer = [](const std::string& t, long long& v) {
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+    return r.ec == std::errc() && r.ptr == t.data() + t.size();
+  };
+  long long nd = 0;
+  if (!ndims.empty() && (!integer(ndims, nd) || nd < 2 || nd > 4))
+    fail(path, "MetaImage NDims = " + ndims + ": expected 2, 3 (or 4 with a single 4th index)");
+  if (!dimSize.empty() && nd > 0) {
+    std::istringstream d(dimSize);
+    long long count = 0;
+    for (std::string tok; d >> tok; ++count) {
+      long long v = 0;
+      if (!integer(tok, v) || v <= 0)
+        fail(path, "MetaImage DimSize = " + dimSize + ": expected " + std::to_string(nd) + " positive integers");
+    }
+    if (count != nd) fail(path, "MetaImage DimSize = " + dimSize + ": expected " + std::to_string(nd) + " positive integers");
+  }
+  long long hs = 0;
+  if (!integer(headerSize, hs) || hs < -1)
+    fail(path, "MetaImage HeaderSize = " + headerSize + ": expected a byte count >= 0, or -1 (data at the end of the file)");
+  static const std::pair<const char*, std::size_t> sizes[] = {
+      {"MET_UCHAR", 1}, {"MET_CHAR", 1}, {"MET_USHORT", 2}, {"MET_SHORT", 2}, {"MET_UINT", 4}, {"MET_INT", 4},
+      {"MET_ULONG", 8}, {"MET_LONG", 8}, {"MET_ULONG_LONG", 8}, {"MET_LONG_LONG", 8}, {"MET_FLOAT", 4}, {"MET_DOUBLE", 8}};
+  for (const auto& [name, bytes] : sizes)
+    if (type == name) m.elementBytes = bytes;
+  // A file list or a pattern ("slice%03d.raw 1 10 1") is left to ITK; a name may hold spaces.
+  if (data.empty() || lower(data).rfind("list", 0) == 0 || data.find('%') != std::string::npos) return m;
   if (data == "LOCAL") {
     m.dataFile = path;
-    m.dataOffset = std::uintmax_t(in.tellg());
+    m.dataOffset = std::uintmax_t(in.tellg()) + std::uintmax_t(std::max(hs, 0LL));
   } else {
     const fs::path f(data);
     m.dataFile = (f.is_absolute() ? f : fs::path(path).parent_path() / f).string();
+    m.dataOffset = std::uintmax_t(std::max(hs, 0LL));
   }
+  m.dataAtEnd = hs == -1;
   return m;
 }
 

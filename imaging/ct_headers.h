@@ -38,9 +38,15 @@ std::optional<double> unitMetres(const std::string& unit);
 // ---- header inspection: does the header really carry a voxel size? (ct_headers.cpp) -----------
 struct MetaHeader {
   bool hasSpacing = false;  // ElementSpacing or ElementSize present
-  std::string dataFile;     // plain binary data in one file, whose size can be checked: its name
-  std::uintmax_t dataOffset = 0;
+  std::string dataFile;     // binary data in one file, whose size can be checked: its name
+  std::uintmax_t dataOffset = 0;  // where the data starts in it (after HeaderSize)
+  bool dataAtEnd = false;         // HeaderSize = -1: the data are the file's last bytes
+  bool compressed = false;        // CompressedData = True (zlib): dataFile holds the stream
+  bool msb = false;               // BinaryDataByteOrderMSB / ElementByteOrderMSB = True
+  std::size_t elementBytes = 0;   // from ElementType (0: unknown to the scan)
 };
+// Also refuses (exit 2) what ITK's MetaImage reader would loop on or misread: NDims outside 2-4,
+// DimSize not NDims positive integers, HeaderSize below -1.
 MetaHeader scanMetaHeader(const std::string& path);
 
 struct NrrdHeader {
@@ -83,7 +89,11 @@ void writeMhd(const AnyVolume& v, const std::filesystem::path& target);
 // ---- voxel buffers, raw data, voxel size (ct_voxels.cpp) --------------------------------------
 // A zeroed volume of AnyVolume alternative `typeIndex` (0 uint8, 1 uint16, 2 int16, else float);
 // throws InputError naming `path` when it does not fit in memory.
-AnyVolume allocate(int typeIndex, const GridGeometry& g, const std::string& path);
+AnyVolume allocate(int typeIndex, const GridGeometry& g, const std::string& path);  // requireFitsInMemory first
+// Refuses (exit 2, with the estimate) a volume whose voxels would take more than 75 % of the
+// machine's physical memory, before anything is allocated.
+void requireFitsInMemory(const std::string& path, const std::array<long long, 3>& dims, std::size_t bytesPerVoxel);
+std::uintmax_t physicalMemoryBytes();
 void* dataOf(AnyVolume& v);
 std::size_t voxelBytes(const AnyVolume& v);
 // Reverses the byte order of `n` values of `size` bytes.

@@ -25,8 +25,10 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -79,7 +81,7 @@ struct Header {
   std::array<double, 3> origin{0, 0, 0};   // ITK's origin (header units)
   double unitM = 1e-3;                      // metres per header unit
   bool hasSpacing = false;                  // the header really carries the spacing
-  std::string badSpacing;                   // a header spacing that is not a voxel size (NRRD "nan")
+  std::string badSpacing;                   // a header spacing that is not a voxel size: "<format> <key> '<value>'"
 };
 
 // The informative part of an ITK exception: its last line, without "ITK ERROR: Class(0x..): "
@@ -198,22 +200,117 @@ std::function<void(itk::ImageIOBase&)> dataSizeCheck(const std::string& dataFile
   };
 }
 
+// zlib's deflate never compresses by more than 1032:1: a compressed stream of n bytes cannot hold
+// more than 1032 n, so a header claiming more is refused before anything is allocated.
+constexpr std::uintmax_t kMaxDeflateRatio = 1032;
+
+void requireInflatable(const std::string& file, std::uintmax_t compressed, std::uintmax_t need, const std::string& header) {
+  if (compressed * kMaxDeflateRatio >= need) return;
+  fail(file, "holds " + std::to_string(compressed) + " bytes of compressed voxel data, which inflate to at most " +
+                 std::to_string(compressed * kMaxDeflateRatio) + "; the header" + (header == file ? "" : " '" + header + "'") +
+                 " expects " + std::to_string(need) + " (truncated file or wrong dimensions?)");
+}
+
+// Inflates the zlib (or gzip) stream at `offset` of `file` into dst; returns the bytes written
+// (at most `need`).
+std::size_t inflateInto(const std::string& file, std::uintmax_t offset, void* dst, std::size_t need) {
+  std::ifstream in(file, std::ios::binary);
+  in.seekg(std::streamoff(offset));
+  z_stream z{};
+  if (!in || inflateInit2(&z, 15 + 32) != Z_OK) return 0;
+  std::vector<unsigned char> buf(1 << 20);
+  std::size_t got = 0;
+  int rc = Z_OK;
+  while (rc == Z_OK && got < need) {
+    if (z.avail_in == 0) {
+      in.read(reinterpret_cast<char*>(buf.data()), std::streamsize(buf.size()));
+      z.avail_in = unsigned(in.gcount());
+      z.next_in = buf.data();
+      if (z.avail_in == 0) break;
+    }
+    z.next_out = static_cast<unsigned char*>(dst) + got;
+    z.avail_out = unsigned(std::min<std::size_t>(need - got, 1u << 30));
+    const unsigned before = z.avail_out;
+    rc = inflate(&z, Z_NO_FLUSH);
+    got += before - z.avail_out;
+  }
+  inflateEnd(&z);
+  return got;
+}
+
 AnyVolume readMeta(const std::string& path, Header& h, ReadHooks hooks, Progress* progress) {
   const auto mh = scanMetaHeader(path);
   h.hasSpacing = mh.hasSpacing;
   auto io = itk::MetaImageIO::New();
-  hooks.check = dataSizeCheck(mh.dataFile, mh.dataOffset, path);
+  if (!mh.dataFile.empty()) {
+    // ITK's MetaImage reader zero-fills short data (plain or compressed) without an error
+    hooks.check = [mh, path](itk::ImageIOBase& io) {
+      std::error_code ec;
+      const auto size = fs::file_size(mh.dataFile, ec);
+      if (ec) fail(path, "data file '" + mh.dataFile + "' named in the header does not exist");
+      const std::uintmax_t need = io.GetImageSizeInBytes();
+      const std::uintmax_t offset = mh.dataAtEnd ? (size >= need ? size - need : 0) : mh.dataOffset;
+      if (mh.compressed) requireInflatable(mh.dataFile, size > offset ? size - offset : 0, need, path);
+      else requireBytes(mh.dataFile, size, offset, need, path);
+    };
+    if (mh.compressed)
+      hooks.read = [mh, path](itk::ImageIOBase& io, void* dst) {
+        const std::size_t need = io.GetImageSizeInBytes();
+        const std::size_t got = inflateInto(mh.dataFile, mh.dataOffset, dst, need);
+        if (got < need)
+          fail(mh.dataFile, "inflates to " + std::to_string(got) + " bytes of voxel data; the header" +
+                                (mh.dataFile == path ? "" : " '" + path + "'") + " expects " + std::to_string(need) +
+                                " (truncated or damaged compressed data)");
+        if (mh.msb && io.GetComponentSize() > 1) swapBytes(dst, io.GetComponentSize(), need / io.GetComponentSize());
+        return true;
+      };
+  }
   return readWithIO(*io, path, "MetaImage", h, progress, hooks);
 }
 
 AnyVolume readNrrd(const std::string& path, Header& h, ReadHooks hooks, Progress* progress) {
   const auto nh = scanNrrdHeader(path);
   h.hasSpacing = nh.hasSpacing;
-  h.badSpacing = nh.badSpacing;
+  if (!nh.badSpacing.empty()) h.badSpacing = "NRRD spacings '" + nh.badSpacing + "'";
   h.unitM = nh.unitM;
   auto io = itk::NrrdImageIO::New();
   hooks.check = dataSizeCheck(nh.dataFile, nh.dataOffset, path);
   return readWithIO(*io, path, "NRRD", h, progress, hooks);
+}
+
+// pixdim[1..3] as stored in a NIfTI-1 (float, offset 80) or NIfTI-2 (double, offset 112) header,
+// in either byte order; NaN where the header cannot be read.
+std::array<double, 3> niftiPixdim(const std::string& path) {
+  std::array<double, 3> p{NAN, NAN, NAN};
+  unsigned char hdr[540];
+  int got = 0;
+  if (gzFile f = gzopen(path.c_str(), "rb")) {
+    got = gzread(f, hdr, sizeof hdr);
+    gzclose(f);
+  }
+  if (got < 348) return p;
+  std::uint32_t size = 0;
+  std::memcpy(&size, hdr, 4);
+  const bool swap = size != 348 && size != 540;
+  if (swap) size = __builtin_bswap32(size);
+  const bool two = size == 540;
+  if ((!two && size != 348) || (two && got < 540)) return p;
+  for (int d = 0; d < 3; ++d) {
+    if (two) {
+      std::uint64_t w;
+      std::memcpy(&w, hdr + 112 + 8 * d, 8);
+      if (swap) w = __builtin_bswap64(w);
+      std::memcpy(&p[d], &w, 8);
+    } else {
+      std::uint32_t w;
+      std::memcpy(&w, hdr + 80 + 4 * d, 4);
+      if (swap) w = __builtin_bswap32(w);
+      float f;
+      std::memcpy(&f, &w, 4);
+      p[d] = f;
+    }
+  }
+  return p;
 }
 
 AnyVolume readNifti(const std::string& path, Header& h, ReadHooks hooks, Progress* progress) {
@@ -225,6 +322,29 @@ AnyVolume readNifti(const std::string& path, Header& h, ReadHooks hooks, Progres
     itk::ExposeMetaData<std::string>(io.GetMetaDataDictionary(), "xyzt_units", units);
     const int space = units.empty() ? 0 : (std::atoi(units.c_str()) & 7);
     h.hasSpacing = space == 1 || space == 2 || space == 3;
+    // pixdim that is not a voxel size (nan, 0, negative; ITK turns them into 1): read from the
+    // header itself, refused unless --voxel-size is given
+    if (h.hasSpacing) {
+      const std::array<double, 3> raw = niftiPixdim(path);
+      const unsigned nd = std::min(3u, io.GetNumberOfDimensions());
+      std::string all;
+      bool bad = false;
+      for (unsigned d = 0; d < nd; ++d) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%s%g", d ? " " : "", raw[d]);
+        all += b;
+        bad |= !(std::isfinite(raw[d]) && raw[d] > 0);
+      }
+      if (bad) h.badSpacing = "NIfTI pixdim '" + all + "'";
+    }
+    // the voxels must be in the file before they are allocated: plain .nii by its size, .nii.gz
+    // by the most its compressed bytes can inflate to
+    std::string off;
+    itk::ExposeMetaData<std::string>(io.GetMetaDataDictionary(), "vox_offset", off);
+    const std::uintmax_t offset = std::uintmax_t(std::max(0.0, std::atof(off.c_str())));
+    const std::uintmax_t size = fs::file_size(path), need = io.GetImageSizeInBytes();
+    if (lower(path).ends_with(".gz")) requireInflatable(path, size, need + offset, path);
+    else requireBytes(path, size, offset, need, path);
     // pixdim is float: take the shortest decimal that gives the same float (0.012f -> 0.012)
     for (double& sp : h.spacing) {
       const float f = float(sp);
@@ -347,9 +467,14 @@ void setGeometry(AnyVolume& v, double voxel, const Header& h) {
 AnyVolume loadVolume(const std::string& path, const LoadOptions& opt, Progress* progress) {
   const fs::path p(path);
   const std::string ext = extensionOf(p);
-  const bool pattern = path.find('%') != std::string::npos && !opt.raw && !fs::exists(p);
-  const bool slices = pattern || fs::is_directory(p);
-  if (!slices && !fs::exists(p)) fail(path, "file does not exist");
+  std::error_code ec;
+  const fs::file_status st = fs::status(p, ec);  // no throw: a symlink loop is the input's fault
+  if (ec && ec != std::errc::no_such_file_or_directory) fail(path, "cannot be read (" + ec.message() + ")");
+  const bool pattern = path.find('%') != std::string::npos && !opt.raw && !fs::exists(st);
+  const bool slices = pattern || fs::is_directory(st);
+  if (!slices && !fs::exists(st)) fail(path, "file does not exist");
+  if (!slices && !fs::is_regular_file(st))  // a FIFO or a device would block the read forever
+    fail(path, "is not a regular file (a FIFO, socket or device); expected a volume file or a folder of slices");
   if (!slices && (opt.first >= 0 || opt.last >= 0))
     fail(path, "a slice range (first/last) applies only to a folder of slices or a printf pattern");
 
@@ -362,7 +487,7 @@ AnyVolume loadVolume(const std::string& path, const LoadOptions& opt, Progress* 
     std::optional<std::array<double, 3>> headerM = tiffVoxel;  // header voxel size (m), if any
     int axes = 3;
     if (!hh.badSpacing.empty() && !opt.voxelSize)
-      fail(path, "NRRD spacings '" + hh.badSpacing + "': expected positive finite voxel sizes (or give --voxel-size)");
+      fail(path, hh.badSpacing + ": expected positive finite voxel sizes (or give --voxel-size)");
     if (!tiff && hh.hasSpacing && hh.badSpacing.empty()) {
       headerM = std::array<double, 3>{hh.spacing[0] * hh.unitM, hh.spacing[1] * hh.unitM, hh.spacing[2] * hh.unitM};
       if (g.dims[2] == 1) axes = 2;  // a single slice: its z spacing means nothing

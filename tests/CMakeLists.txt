@@ -22,6 +22,8 @@ endfunction()
 
 if(PELLETBPM_IMAGING)
   pbpm_test(test_ct_io imaging DEPS pbpm_ct_io)
+  find_package(ZLIB REQUIRED)
+  target_link_libraries(test_ct_io PRIVATE ZLIB::ZLIB)
   pbpm_test(test_binarize imaging DEPS pbpm_binarize)
   pbpm_test(test_phantom imaging DEPS pbpm_phantom)
   pbpm_test(test_morphology imaging DEPS pbpm_morphology)

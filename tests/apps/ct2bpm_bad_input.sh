@@ -28,5 +28,13 @@ if ! "$bin" -q mask --ct "$dir/nan.nrrd" --voxel-size 12um --threshold 1 --out "
   echo "FAIL: nan spacings with --voxel-size: $(cat "$dir/err.txt")"; fail=1
 fi
 rm -f "$dir/nan-ok.vdb"
+# Inputs ITK's readers hang on or zero-fill (issue 11): each refused from its header.
+{ printf 'ObjectType = Image\nNDims = -3\nDimSize = 8 8 8\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n'; head -c 512 /dev/zero; } > "$dir/nd.mha"
+expect2 "NDims = -3" mask --ct "$dir/nd.mha" --out "$dir/m.vdb"
+printf 'ObjectType = Image\nNDims = 3\nDimSize = 8 8 8\nElementSpacing = 0.012 0.012 0.012\nElementType = MET_UCHAR\nHeaderSize = 400\nElementDataFile = my data.raw\n' > "$dir/hs.mhd"
+head -c 512 /dev/zero > "$dir/my data.raw"
+expect2 "my data.raw: holds 112 bytes" mask --ct "$dir/hs.mhd" --out "$dir/m.vdb"
+rm -f "$dir/fifo.mha"; mkfifo "$dir/fifo.mha"
+expect2 "not a regular file" mask --ct "$dir/fifo.mha" --out "$dir/m.vdb"
 if ls "$dir" | grep -q -e '\.tmp-' -e '^m\.vdb$' -e '^p\.mha$'; then echo "FAIL: partial output left: $(ls "$dir")"; fail=1; fi
 exit $fail

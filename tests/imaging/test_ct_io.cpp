@@ -1,7 +1,9 @@
 // CT volume I/O: round trips through every format and voxel type, raw layouts, TIFF stacks and
 // patterns, voxel-size rules, and every bad input (InputError naming the file).
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
@@ -11,8 +13,10 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 
 #include "common/error.h"
+#include "imaging/ct_headers.h"
 #include "imaging/ct_io.h"
 
 using namespace pbpm;
@@ -466,6 +470,96 @@ TEST_F(CtIo, BadInputsNameTheFile) {
   o.first = 2;
   writeVolume(v, path("ok.mha"));
   expectInputError([&] { loadVolume(path("ok.mha"), o); }, path("ok.mha"), "slice range");
+}
+
+// MetaImage headers ITK's reader misreads: compressed, HeaderSize and data-file names with spaces
+// read correctly when complete and are refused when short (ITK zero-fills them with no error);
+// NDims = -3 (on which ITK's reader never returns) and a DimSize of the wrong length are refused
+// from the header alone.
+TEST_F(CtIo, MetaImageVariantsReadOrAreRefused) {
+  const auto v = sample<std::uint16_t>(6, 5, 4);
+  const std::size_t bytes = v.data.size() * 2;
+  const std::string head = "ObjectType = Image\nNDims = 3\nDimSize = 6 5 4\nElementSpacing = 0.012 0.012 0.012\n"
+                           "ElementType = MET_USHORT\n";
+  const std::string raw(reinterpret_cast<const char*>(v.data.data()), bytes);
+  auto zip = [](const std::string& in) {
+    uLongf n = compressBound(uLong(in.size()));
+    std::string out(n, '\0');
+    compress(reinterpret_cast<Bytef*>(out.data()), &n, reinterpret_cast<const Bytef*>(in.data()), uLong(in.size()));
+    out.resize(n);
+    return out;
+  };
+  // compressed, little- and big-endian
+  writeText("z.mha", head + "CompressedData = True\nElementDataFile = LOCAL\n" + zip(raw));
+  expectSame(v, loadVolume(path("z.mha")), false, 1e-9);
+  std::string swapped = raw;
+  for (std::size_t k = 0; k + 1 < swapped.size(); k += 2) std::swap(swapped[k], swapped[k + 1]);
+  writeText("zb.mha", head + "BinaryDataByteOrderMSB = True\nCompressedData = True\nElementDataFile = LOCAL\n" + zip(swapped));
+  expectSame(v, loadVolume(path("zb.mha")), false, 1e-9);
+  const std::string shortZip = zip(raw.substr(0, bytes - 40));
+  writeText("zs.mha", head + "CompressedData = True\nElementDataFile = LOCAL\n" + shortZip);
+  expectInputError([&] { loadVolume(path("zs.mha")); }, path("zs.mha"), "inflates to " + std::to_string(bytes - 40));
+  // a compressed stream that cannot hold what the header claims (1032:1 is deflate's limit): refused
+  // before the 8 GB are allocated
+  writeText("zbig.mha", "ObjectType = Image\nNDims = 3\nDimSize = 2000 2000 2000\nElementSpacing = 0.012 0.012 0.012\n"
+                        "ElementType = MET_UCHAR\nCompressedData = True\nElementDataFile = LOCAL\n" + zip(std::string(1000, 'a')));
+  expectInputError([&] { loadVolume(path("zbig.mha")); }, path("zbig.mha"), "inflate to at most");
+  // HeaderSize, a data file with a space in its name
+  writeText("my data.raw", std::string(16, 'x') + raw);
+  writeText("hs.mhd", head + "HeaderSize = 16\nElementDataFile = my data.raw\n");
+  expectSame(v, loadVolume(path("hs.mhd")), false, 1e-9);
+  writeText("short data.raw", std::string(16, 'x') + raw.substr(0, bytes - 2));
+  writeText("hs-short.mhd", head + "HeaderSize = 16\nElementDataFile = short data.raw\n");
+  expectInputError([&] { loadVolume(path("hs-short.mhd")); }, path("short data.raw"), "expects " + std::to_string(bytes));
+  writeText("end.mhd", head + "HeaderSize = -1\nElementDataFile = my data.raw\n");
+  expectSame(v, loadVolume(path("end.mhd")), false, 1e-9);
+  // headers ITK would hang on or misread
+  writeText("nd.mha", "ObjectType = Image\nNDims = -3\nDimSize = 8 8 8\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" +
+                          std::string(512, 'a'));
+  expectInputError([&] { loadVolume(path("nd.mha")); }, path("nd.mha"), "NDims = -3");
+  writeText("dims.mha", "ObjectType = Image\nNDims = 3\nDimSize = 8 8\nElementType = MET_UCHAR\nElementDataFile = LOCAL\n" +
+                            std::string(512, 'a'));
+  expectInputError([&] { loadVolume(path("dims.mha")); }, path("dims.mha"), "DimSize = 8 8");
+}
+
+// Inputs that are not regular files (a FIFO would block the read forever, a symlink loop threw a
+// filesystem error: exit 1), NIfTI pixdim that is not a voxel size (ITK turns NaN into 1 mm) and a
+// NIfTI header claiming more voxels than its file holds (refused before the allocation).
+TEST_F(CtIo, FifosLoopsNanPixdimAndLyingNiftiHeaders) {
+  ASSERT_EQ(::mkfifo(path("f.mha").c_str(), 0600), 0);
+  expectInputError([&] { loadVolume(path("f.mha")); }, path("f.mha"), "not a regular file");
+  fs::create_symlink(path("b.mha"), path("a.mha"));
+  fs::create_symlink(path("a.mha"), path("b.mha"));
+  expectInputError([&] { loadVolume(path("a.mha")); }, path("a.mha"), "cannot be read");
+  const auto v = sample<std::uint8_t>(4, 4, 4);
+  for (const char* f : {"p.nii", "p.nii.gz"}) {
+    writeVolume(v, path(f));
+    expectSame(v, loadVolume(path(f)), false, 1e-6);
+  }
+  // pixdim[1] = NaN at byte 80 of the (uncompressed) NIfTI-1 header
+  std::string nii;
+  {
+    std::ifstream in(path("p.nii"), std::ios::binary);
+    nii.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const float nan = std::nanf("");
+  std::string bad = nii;
+  std::memcpy(bad.data() + 80, &nan, 4);
+  writeText("nan.nii", bad);
+  expectInputError([&] { loadVolume(path("nan.nii")); }, path("nan.nii"), "NIfTI pixdim 'nan");
+  LoadOptions o;
+  o.voxelSize = 12e-6;
+  EXPECT_EQ(std::get<Volume<std::uint8_t>>(loadVolume(path("nan.nii"), o)).geom.voxel_size, 12e-6);
+  // dims 1200^3 (1.7 GB) in a file of a few hundred bytes
+  std::string huge = nii;
+  for (int d = 0; d < 3; ++d) {
+    const std::int16_t n = 1200;
+    std::memcpy(huge.data() + 42 + 2 * d, &n, 2);
+  }
+  writeText("huge.nii", huge);
+  expectInputError([&] { loadVolume(path("huge.nii")); }, path("huge.nii"), "expects 1728000000");
+  // the memory bound itself: refused with the estimate
+  expectInputError([&] { ctio::requireFitsInMemory("big.raw", {100000, 100000, 100000}, 2); }, "big.raw", "need 2e+06 GB");
 }
 
 TEST_F(CtIo, WriteErrors) {
