@@ -28,7 +28,23 @@ void AtomicOutput::commit() {
   committed_ = true;
 }
 
+namespace {
+bool gOverwrite = true;
+}
+
+void setOverwriteExisting(bool allow) { gOverwrite = allow; }
+bool overwriteExisting() { return gOverwrite; }
+
 void requireWritableParent(const std::filesystem::path& p, const std::string& what) {
+  std::error_code ec;
+  const auto st = std::filesystem::symlink_status(p, ec);
+  if (!ec && std::filesystem::exists(st)) {
+    if (!std::filesystem::is_regular_file(st))
+      throw InputError(what + " '" + p.string() + "': exists and is not a regular file (a folder, link, device or FIFO); "
+                       "expected a new file name or a file to replace");
+    if (!gOverwrite)
+      throw InputError(what + " '" + p.string() + "': exists; pass --force to replace it");
+  }
   auto parent = p.parent_path();
   if (parent.empty()) parent = ".";
   if (!std::filesystem::is_directory(parent))

@@ -19,7 +19,15 @@ private:
   bool committed_ = false;
 };
 
-// Throws InputError naming `what` unless the parent folder of `p` exists and is writable.
+// Throws InputError naming `what` unless the parent folder of `p` exists and is writable, and `p`
+// is either absent or a regular file that may be replaced: an existing file only when overwriting
+// is allowed (the programs allow it with --force), a device, FIFO or folder never (as root, a
+// rename over /dev/stdout would replace the device node).
 void requireWritableParent(const std::filesystem::path& p, const std::string& what);
+
+// Whether outputs may replace existing files. The library's default is yes (tests and embedding
+// programs rerun into the same files); ct2bpm, bpm-run and porecompare set it from --force.
+void setOverwriteExisting(bool allow);
+bool overwriteExisting();
 
 }  // namespace pbpm

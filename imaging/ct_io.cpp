@@ -535,6 +535,7 @@ void writeVolume(const AnyVolume& v, const std::string& path) {
   const GridGeometry& g = geometryOf(v);
   if (g.count() == 0 || !(g.voxel_size > 0)) throw InputError(path + ": volume to write is empty or has no voxel size");
   if (ext == ".mhd") {
+    requireWritableParent(target.parent_path() / (baseName(target) + ".raw"), "output volume's data file");
     writeMhd(v, target);
     return;
   }

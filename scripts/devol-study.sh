@@ -17,12 +17,12 @@ mkdir -p "$out"
 # STRUCTURE=path overrides the structure (e.g. the generator's flux-normalized one, to compare).
 structure=${STRUCTURE:-$out/cylinder-R3mm-L15mm-k.h5}
 if [ -z "${STRUCTURE:-}" ] && [ ! -f "$structure" ]; then
-  "$build/apps/ct2bpm" -q conductivity --structure "$here/data/structures/cylinder-R3mm-L15mm.h5" --margin 0.3mm \
+  "$build/apps/ct2bpm" -q --force conductivity --structure "$here/data/structures/cylinder-R3mm-L15mm.h5" --margin 0.3mm \
     --out "$structure" --json "$out/conductivity.json"
 fi
 for s in "${scenes[@]}"; do
   echo "devol-study: devol-$s" >&2
-  /usr/bin/time -f "%e s wall, %M kB" -o "$out/devol-$s.time" "$build/apps/bpm-run" -q --scene "$here/data/scenes/devol-$s.toml" \
+  /usr/bin/time -f "%e s wall, %M kB" -o "$out/devol-$s.time" "$build/apps/bpm-run" -q --force --scene "$here/data/scenes/devol-$s.toml" \
     --structure "$structure" --out "$out/devol-$s.h5" > "$out/devol-$s.txt"
 done
 python3 - "$out" "${scenes[@]}" <<'PY'

@@ -9,5 +9,5 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 bin="$build/apps/ct2bpm"
 [ -x "$bin" ] || { echo "make-validation-structures: $bin not found; build first" >&2; exit 2; }
 mkdir -p "$here/data/structures"
-"$bin" build --cylinder 3mm,15mm --voxel-size 12um --seed 1 --out "$here/data/structures/cylinder-R3mm-L15mm.h5" \
+"$bin" --force build --cylinder 3mm,15mm --voxel-size 12um --seed 1 --out "$here/data/structures/cylinder-R3mm-L15mm.h5" \
   --json "$here/data/structures/cylinder-R3mm-L15mm.json"

@@ -23,7 +23,7 @@ for f in "${scalings[@]}"; do
       -e "s/^history_every_time = .*/history_every_time = 0.01/" -e "s/^snapshot_every_time = .*/snapshot_every_time = 0.0/" \
       "$here/data/scenes/devol-structure-1173K.toml" > "$out/scene-$f.toml"
   echo "mass-scaling-study: scaling $f" >&2
-  /usr/bin/time -f "%e" -o "$out/run-$f.time" "$build/apps/bpm-run" -q --scene "$out/scene-$f.toml" \
+  /usr/bin/time -f "%e" -o "$out/run-$f.time" "$build/apps/bpm-run" -q --force --scene "$out/scene-$f.toml" \
     --structure "$out/small.h5" --out "$out/run-$f.h5" > "$out/run-$f.txt"
 done
 python3 - "$out" "${scalings[@]}" <<'PY'

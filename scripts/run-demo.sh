@@ -17,16 +17,18 @@ for b in "$bin" "$run" "$cmp"; do
   [ -x "$b" ] || { echo "run-demo: $b not found; build first (see README)" >&2; exit 2; }
 done
 mkdir -p "$out"
-"$bin" phantom $size --out "$out/phantom.mha" --truth "$out/phantom-truth.vdb" --json "$out/phantom.json" >/dev/null
-"$bin" mask --ct "$out/phantom.mha" --out "$out/mask.vdb" --json "$out/mask.json" >/dev/null
-"$bin" surface --mask "$out/mask.vdb" --out "$out/surface.vdb" --json "$out/surface.json" >/dev/null
+# A rerun replaces the demo's own outputs (--force); the programs refuse that by default.
+ct2bpm=("$bin" --force); bpmrun=("$run" --force); porecompare=("$cmp" --force)
+"${ct2bpm[@]}" phantom $size --out "$out/phantom.mha" --truth "$out/phantom-truth.vdb" --json "$out/phantom.json" >/dev/null
+"${ct2bpm[@]}" mask --ct "$out/phantom.mha" --out "$out/mask.vdb" --json "$out/mask.json" >/dev/null
+"${ct2bpm[@]}" surface --mask "$out/mask.vdb" --out "$out/surface.vdb" --json "$out/surface.json" >/dev/null
 echo "run-demo: building the bonded-particle structure (about 2 min on 2 cores for the full pellet)" >&2
-"$bin" build --mask "$out/mask.vdb" --out "$out/structure.h5" --json "$out/structure.json" >/dev/null
+"${ct2bpm[@]}" build --mask "$out/mask.vdb" --out "$out/structure.h5" --json "$out/structure.json" >/dev/null
 echo "run-demo: compressing it for 0.4 ms of simulated time (about 1.5 min on 2 cores for the full pellet)" >&2
-"$run" --scene "$here/data/scenes/demo-compression.toml" --structure "$out/structure.h5" --out "$out/results.h5" \
+"${bpmrun[@]}" --scene "$here/data/scenes/demo-compression.toml" --structure "$out/structure.h5" --out "$out/results.h5" \
   > "$out/results.txt"
 echo "run-demo: comparing the structure's porosity and pores with the CT (about 2 min on 2 cores for the full pellet)" >&2
-"$cmp" -q --mask "$out/mask.vdb" --structure "$out/structure.h5" --out "$out/compare"
+"${porecompare[@]}" -q --mask "$out/mask.vdb" --structure "$out/structure.h5" --out "$out/compare"
 echo "run-demo: results in $out:"
 ls -l "$out"
 python3 - "$out" <<'PY' 2>/dev/null || cat "$out/surface.json"

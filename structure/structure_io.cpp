@@ -355,6 +355,7 @@ void writeStructure(const Structure& s, const std::string& path) {
   fs::path sidecar = target;
   sidecar.replace_extension(".xdmf");
   requireWritableParent(target, "structure file");
+  requireWritableParent(sidecar, "structure file's sidecar");
   for (const fs::path& p : {target, sidecar})
     if (fs::is_directory(p))
       throw InputError("structure file '" + path + "': '" + p.string() +

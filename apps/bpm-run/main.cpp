@@ -56,8 +56,10 @@ int main(int argc, char** argv) {
                  "--restart the checkpoint's (another one is refused)")
       ->check(CLI::IsMember({"double", "float"}));
   app.add_flag("-q,--quiet", opt.quiet, "no progress output");
+  app::addForceFlag(app);
   int rc = kExitOk;
   if (!app::parseCommandLine(app, argc, argv, rc)) return rc;
+  app::applyForce();
   const auto limit = app::limitThreads(threads);
   return app::runProgram("bpm-run", [&] {
 #ifdef PBPM_HAVE_IMAGING_AREAS

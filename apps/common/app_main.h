@@ -10,6 +10,7 @@
 #include <exception>
 #include <memory>
 
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/progress.h"
 
@@ -25,6 +26,14 @@ inline bool parseCommandLine(CLI::App& cli, int argc, char** argv, int& exitCode
     return false;
   }
 }
+
+// --force: outputs may replace existing files (without it an existing output is exit 2, before any
+// work is done). addForceFlag before parsing, applyForce after it.
+inline bool gForce = false;
+inline void addForceFlag(CLI::App& cli) {
+  cli.add_flag("--force", gForce, "replace existing output files (default: refuse, exit 2)");
+}
+inline void applyForce() { setOverwriteExisting(gForce); }
 
 // Limits TBB to `threads` workers while the result lives (0: all cores).
 inline std::unique_ptr<tbb::global_control> limitThreads(int threads) {

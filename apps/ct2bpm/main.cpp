@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.add_flag("-q,--quiet", app::gGlobal.quiet, "no progress output");
   app.add_option("--threads", app::gGlobal.threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  app::addForceFlag(app);
   std::vector<std::pair<CLI::App*, app::Runner>> cmds;
   auto* ph = app.add_subcommand("phantom", "write the built-in pellet phantom (grey-value CT volume)");
   cmds.emplace_back(ph, app::addPhantomCommand(*ph));
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
   cmds.emplace_back(cd, app::addConductivityCommand(*cd));
   int rc = kExitOk;
   if (!app::parseCommandLine(app, argc, argv, rc)) return rc;
+  app::applyForce();
   const auto threads = app::limitThreads(app::gGlobal.threads);
   return app::runProgram("ct2bpm", [&] {
     for (auto& [sub, run] : cmds)

@@ -130,8 +130,10 @@ int main(int argc, char** argv) {
   cli.add_option("--axial-bins", axialBins, "axial profile bins (default 60)")->check(CLI::Range(1, 100000));
   cli.add_flag("-q,--quiet", app::gGlobal.quiet, "no progress output, no JSON on stdout");
   cli.add_option("--threads", app::gGlobal.threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  app::addForceFlag(cli);
   int rc = kExitOk;
   if (!app::parseCommandLine(cli, argc, argv, rc)) return rc;
+  app::applyForce();
   const auto threads = app::limitThreads(app::gGlobal.threads);
   return app::runProgram("porecompare", [&] {
     const auto t0 = std::chrono::steady_clock::now();

@@ -365,6 +365,7 @@ RunSummary runScene(const RunOptions& opt) {
                            "'; expected a new results file name");
     if (fs::exists(o) && !fs::is_regular_file(o))
       throw InputError("--out '" + opt.out + "': exists and is not a regular file");
+    for (const char* ext : {".xdmf", ".history.csv"}) requireWritableParent(dir / (stem.string() + ext), "--out's sidecar");
   }
 
   std::optional<Checkpoint> cp;

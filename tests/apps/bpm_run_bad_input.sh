@@ -56,6 +56,15 @@ expect2 "both.toml" "thermal.surface_update_broken_fraction" "not both" -- --sce
 cp "$good" "$dir/self.toml"
 expect2 "--out" "would overwrite the --structure file" -- --scene "$dir/self.toml" --structure "$dir/self.h5" --out "$dir/self.h5"
 expect2 "--out" -- --scene "$good"
+# An existing output (or a sidecar of it) is not replaced without --force (issue 11), nor a device.
+"$bin" -q --scene "$good" --out "$dir/once.h5" > /dev/null 2>&1 || { echo "FAIL: good scene did not run"; fail=1; }
+expect2 "once.h5" "exists; pass --force" -- --scene "$good" --out "$dir/once.h5"
+if ! "$bin" -q --force --scene "$good" --out "$dir/once.h5" > /dev/null 2> "$dir/err.txt"; then
+  echo "FAIL: --force did not replace the output: $(cat "$dir/err.txt")"; fail=1
+fi
+touch "$dir/side.history.csv"
+expect2 "side.history.csv" "exists; pass --force" -- --scene "$good" --out "$dir/side.h5"
+rm -f "$dir/side.history.csv" "$dir"/once.*
 if ls "$dir" | grep -q -e '\.tmp-' -e '^r\.' ; then echo "FAIL: output left behind: $(ls "$dir")"; fail=1; fi
 [ $fail -eq 0 ] && echo "bpm-run bad input: all cases exit 2 with file and field named, nothing left behind"
 exit $fail

@@ -36,5 +36,11 @@ head -c 512 /dev/zero > "$dir/my data.raw"
 expect2 "my data.raw: holds 112 bytes" mask --ct "$dir/hs.mhd" --out "$dir/m.vdb"
 rm -f "$dir/fifo.mha"; mkfifo "$dir/fifo.mha"
 expect2 "not a regular file" mask --ct "$dir/fifo.mha" --out "$dir/m.vdb"
+# Outputs: an existing file only with --force; never a device (as root the rename would replace it).
+"$bin" -q phantom --sample --out "$dir/keep.mha" > /dev/null 2>&1 || { echo "FAIL: phantom --sample"; fail=1; }
+expect2 "keep.mha': exists; pass --force" phantom --sample --out "$dir/keep.mha"
+"$bin" -q --force phantom --sample --out "$dir/keep.mha" > /dev/null 2> "$dir/err.txt" || { echo "FAIL: --force: $(cat "$dir/err.txt")"; fail=1; }
+expect2 "not a regular file" --force phantom --sample --out "$dir/keep.mha" --json /dev/null
+rm -f "$dir/keep.mha"
 if ls "$dir" | grep -q -e '\.tmp-' -e '^m\.vdb$' -e '^p\.mha$'; then echo "FAIL: partial output left: $(ls "$dir")"; fail=1; fi
 exit $fail

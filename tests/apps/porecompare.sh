@@ -71,6 +71,7 @@ expect2 "--snapshot" "'last'" -- --mask "$dir/mask.vdb" --results "$dir/r.h5" --
 expect2 "s.h5" "voxel_size" -- --cylinder 1mm,2mm --voxel-size 30um --structure "$dir/s.h5" --out "$dir/x"
 : > "$dir/afile"
 expect2 "--out" "not a folder" -- --mask "$dir/mask.vdb" --structure "$dir/s.h5" --out "$dir/afile"
+expect2 "metrics.json" "exists; pass --force" -- --mask "$dir/mask.vdb" --structure "$dir/s.h5" --out "$dir/a"
 [ -e "$dir/x/metrics.json" ] && { echo "FAIL: metrics.json left behind by a failed run"; fail=1; }
 [ $fail -eq 0 ] && echo "porecompare: all cases pass"
 exit $fail
