@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "common/error.h"
+#include "common/memory.h"
 #include "structure/structure_io.h"
 
 namespace pbpm {
@@ -46,6 +47,8 @@ std::vector<T> readAll(const H5::H5File& f, const std::string& name, const H5::P
   if ((rows && r != rows) || c != cols)
     throw InputError(path + ": dataset " + name + " has shape " + std::to_string(r) + " x " + std::to_string(c) +
                      "; expected " + std::to_string(rows) + " x " + std::to_string(cols));
+  requireFitsInMemory(double(r) * double(c) * sizeof(T),
+                      path + ": dataset " + name + " declares " + std::to_string(r) + " rows, which");
   std::vector<T> v(r * c);
   if (!v.empty()) d.read(v.data(), type);
   return v;

@@ -93,7 +93,6 @@ AnyVolume allocate(int typeIndex, const GridGeometry& g, const std::string& path
 // Refuses (exit 2, with the estimate) a volume whose voxels would take more than 75 % of the
 // machine's physical memory, before anything is allocated.
 void requireFitsInMemory(const std::string& path, const std::array<long long, 3>& dims, std::size_t bytesPerVoxel);
-std::uintmax_t physicalMemoryBytes();
 void* dataOf(AnyVolume& v);
 std::size_t voxelBytes(const AnyVolume& v);
 // Reverses the byte order of `n` values of `size` bytes.

@@ -8,9 +8,8 @@
 #include <fstream>
 #include <map>
 
-#include <unistd.h>
-
 #include "common/error.h"
+#include "common/memory.h"
 #include "imaging/ct_headers.h"
 #include "imaging/ct_io.h"
 
@@ -18,20 +17,11 @@ namespace fs = std::filesystem;
 
 namespace pbpm::ctio {
 
-std::uintmax_t physicalMemoryBytes() {
-  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-  return pages > 0 && page > 0 ? std::uintmax_t(pages) * std::uintmax_t(page) : UINTMAX_MAX;
-}
-
 void requireFitsInMemory(const std::string& path, const std::array<long long, 3>& dims, std::size_t bytesPerVoxel) {
-  // in double: dimension products of headers that lie overflow 64 bits
-  const double bytes = double(dims[0]) * double(dims[1]) * double(dims[2]) * double(bytesPerVoxel);
-  const double have = double(physicalMemoryBytes());
-  if (bytes <= 0.75 * have) return;
-  char b[200];
-  std::snprintf(b, sizeof b, "%lld x %lld x %lld voxels of %zu bytes need %.3g GB; this machine has %.3g GB of memory",
-                dims[0], dims[1], dims[2], bytesPerVoxel, bytes / 1e9, have / 1e9);
-  fail(path, std::string(b) + " (expected a volume that fits in 75 % of it; wrong dimensions in the header?)");
+  char b[120];
+  std::snprintf(b, sizeof b, "%lld x %lld x %lld voxels of %zu bytes", dims[0], dims[1], dims[2], bytesPerVoxel);
+  pbpm::requireFitsInMemory(double(dims[0]) * double(dims[1]) * double(dims[2]) * double(bytesPerVoxel),
+                            path + ": " + b + " (wrong dimensions in the header?)");
 }
 
 AnyVolume allocate(int typeIndex, const GridGeometry& g, const std::string& path) {

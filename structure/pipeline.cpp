@@ -11,6 +11,7 @@
 
 #include "common/cpu_time.h"
 #include "common/error.h"
+#include "common/memory.h"
 #include "common/progress.h"
 #include "imaging/flux.h"
 #include "imaging/morphology.h"
@@ -78,6 +79,22 @@ Structure buildStructure(const BitMask& solid, const BuildParams& p, BuildReport
                      "expected a hull that overlaps the scan");
   rep.ctPorosity = porosityIn(countAnd(solid, hullMask), rep.hullVoxels);
   step("hull", t);
+  // The particles the packing will make, and what they cost (~2 kB each with their bonds and the
+  // packing's neighbour lists; measured: 126 k particles / 1.26 M bonds build in ~1 GB), before
+  // any is made: a radius far below the voxel size asks for more than the machine has.
+  {
+    const double r0 = p.packing.radius, kPi = 3.14159265358979323846;
+    char b[200];
+    if (r0 < g.voxel_size) {
+      std::snprintf(b, sizeof b, "packing.radius %g um is below the voxel size %g um", r0 * 1e6, g.voxel_size * 1e6);
+      throw InputError(std::string("structure generator: ") + b +
+                       "; expected particles of at least one voxel (Eqs. 6-11 voxelize them; the paper: 130 um at 12 um)");
+    }
+    const double n = rep.hullVolume * (1 - p.packing.porosity) / (4.0 / 3.0 * kPi * r0 * r0 * r0);
+    std::snprintf(b, sizeof b, "packing.radius %g um in a hull of %g mm^3 gives ~%.3g particles, which", r0 * 1e6,
+                  rep.hullVolume * 1e9, n);
+    requireFitsInMemory(2048.0 * n, std::string("structure generator: ") + b);
+  }
   t = Clock::now();
   PackingResult pack = packSpheres(hull, p.packing, p.seed, progress);
   step("packing", t);

@@ -17,6 +17,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/memory.h"
 #include "structure/hdf5_handle.h"
 #include "structure/xdmf.h"
 
@@ -294,6 +295,8 @@ std::vector<T> readArray(hid_t file, const ArraySpec& a, const std::string& fnam
   if (wantRows && rows != *wantRows)
     throw InputError(fname + ": dataset " + a.path + " has " + std::to_string(rows) +
                      " rows; expected " + std::to_string(*wantRows) + " (" + wantWhat + ")");
+  requireFitsInMemory(double(rows) * double(std::max<hsize_t>(a.cols, 1)) * sizeof(T),
+                      fname + ": dataset " + a.path + " declares " + std::to_string(rows) + " rows, which");
   std::vector<T> v(rows * std::max<hsize_t>(a.cols, 1));
   // HDF5 converts float32 -> double and any integer width -> int64 during the read.
   const hid_t mem = std::is_same_v<T, double> ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64;

@@ -7,6 +7,7 @@
 
 #include "apps/ct2bpm/commands.h"
 #include "common/error.h"
+#include "common/memory.h"
 #include "common/progress.h"
 #include "imaging/binarize.h"
 #include "imaging/ct_io.h"
@@ -58,6 +59,11 @@ BitMask cylinderMask(const std::string& spec, const std::string& voxelSize) {
   g.dims = {2 * (nr + margin) + 1, 2 * (nr + margin) + 1, 2 * (nl + margin) + 1};
   g.voxel_size = h;
   g.origin = {-(nr + margin) * h, -(nr + margin) * h, -(nl + margin) * h};
+  // what the programs hold per voxel of this grid: ~3 bytes (measured: ct2bpm build of the
+  // 3 x 15 mm cylinder at 12 um peaks at 1.0 GB for 332 M voxels)
+  requireFitsInMemory(3.0 * double(g.dims[0]) * g.dims[1] * g.dims[2],
+                      "--cylinder '" + spec + "': " + std::to_string(g.dims[0]) + " x " + std::to_string(g.dims[1]) + " x " +
+                          std::to_string(g.dims[2]) + " voxels (~3 bytes each while building or comparing)");
   BitMask m(g);
   for (int z = 0; z < g.dims[2]; ++z) {
     const double cz = g.origin[2] + z * h;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/error.h"
+#include "common/memory.h"
 #include "solver/state.h"
 #include "structure/hdf5_handle.h"
 
@@ -146,6 +147,8 @@ public:
     if (cols && dims[1] != cols) fail(path, "has " + std::to_string(dims[1]) + " columns; expected " + std::to_string(cols));
     if (rows != ~hsize_t(0) && dims[0] != rows)
       fail(path, "has " + std::to_string(dims[0]) + " rows; expected " + std::to_string(rows));
+    requireFitsInMemory(double(dims[0]) * double(cols ? cols : 1) * sizeof(E),
+                        where_ + ": " + path + " declares " + std::to_string(dims[0]) + " rows, which");
     std::vector<E> out(dims[0] * (cols ? cols : 1));
     if (!out.empty() && H5Dread(d, memType<E>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
       fail(path, "cannot be read: " + hdf5Error());

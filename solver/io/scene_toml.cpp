@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/memory.h"
 #include "solver/params.h"
 #include "solver/scene_builder.h"
 #include "solver/state.h"
@@ -229,6 +230,13 @@ void readParticles(Reader& top, RunConfig& c) {
       }
       if (!ok) r.fail("size", *n, "[nx, ny, nz], integers in [1, 1000]");
       b.nx = v[0], b.ny = v[1], b.nz = v[2];
+      // ~1 kB per particle with its bonds, contacts and the solver's arrays: refused before the
+      // particles are made when the machine cannot hold them
+      const double count = double(b.nx) * b.ny * b.nz, have = double(physicalMemoryBytes());
+      if (1024.0 * count > 0.75 * have)
+        r.failText("size", std::to_string(std::llround(count)) + " particles need ~" +
+                               std::to_string(std::llround(count * 1024 / 1e9)) + " GB (about 1 kB each); this machine has " +
+                               std::to_string(std::llround(have / 1e9)) + " GB: expected a block that fits in 75 % of it");
     } else {
       r.failText("size", "missing; expected [nx, ny, nz] particles per edge");
     }

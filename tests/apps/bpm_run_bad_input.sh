@@ -56,6 +56,9 @@ expect2 "both.toml" "thermal.surface_update_broken_fraction" "not both" -- --sce
 cp "$good" "$dir/self.toml"
 expect2 "--out" "would overwrite the --structure file" -- --scene "$dir/self.toml" --structure "$dir/self.h5" --out "$dir/self.h5"
 expect2 "--out" -- --scene "$good"
+# A block this machine cannot hold is refused from the scene, before a particle is made.
+printf 'format_version = 1\n[physics]\nmechanics = true\n[[particle_material]]\nname = "wood"\n[[block]]\nsize = [1000, 1000, 1000]\nradius = 130e-6\nspacing = 262e-6\nbond_radius = 60e-6\n[time]\ndt = 1e-9\nend_time = 1e-6\n' > "$dir/huge_block.toml"
+expect2 "huge_block.toml" "block[0].size" "this machine has" -- --scene "$dir/huge_block.toml" --out "$dir/r.h5"
 # An existing output (or a sidecar of it) is not replaced without --force (issue 11), nor a device.
 "$bin" -q --scene "$good" --out "$dir/once.h5" > /dev/null 2>&1 || { echo "FAIL: good scene did not run"; fail=1; }
 expect2 "once.h5" "exists; pass --force" -- --scene "$good" --out "$dir/once.h5"

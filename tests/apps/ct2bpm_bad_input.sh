@@ -42,5 +42,8 @@ expect2 "keep.mha': exists; pass --force" phantom --sample --out "$dir/keep.mha"
 "$bin" -q --force phantom --sample --out "$dir/keep.mha" > /dev/null 2> "$dir/err.txt" || { echo "FAIL: --force: $(cat "$dir/err.txt")"; fail=1; }
 expect2 "not a regular file" --force phantom --sample --out "$dir/keep.mha" --json /dev/null
 rm -f "$dir/keep.mha"
+# Parameters that ask for more than the machine has are refused with the estimate, before allocating.
+expect2 "below the voxel size" build --cylinder 1mm,1mm --radius 2um --out "$dir/s.h5"
+expect2 "this machine has" build --cylinder 20mm,40mm --out "$dir/s.h5"
 if ls "$dir" | grep -q -e '\.tmp-' -e '^m\.vdb$' -e '^p\.mha$'; then echo "FAIL: partial output left: $(ls "$dir")"; fail=1; fi
 exit $fail

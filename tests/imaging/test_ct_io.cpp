@@ -559,7 +559,7 @@ TEST_F(CtIo, FifosLoopsNanPixdimAndLyingNiftiHeaders) {
   writeText("huge.nii", huge);
   expectInputError([&] { loadVolume(path("huge.nii")); }, path("huge.nii"), "expects 1728000000");
   // the memory bound itself: refused with the estimate
-  expectInputError([&] { ctio::requireFitsInMemory("big.raw", {100000, 100000, 100000}, 2); }, "big.raw", "need 2e+06 GB");
+  expectInputError([&] { ctio::requireFitsInMemory("big.raw", {100000, 100000, 100000}, 2); }, "big.raw", "need 2e+06 GB");  // 1e15 voxels x 2 bytes
 }
 
 TEST_F(CtIo, WriteErrors) {

@@ -329,6 +329,17 @@ TEST_F(StructureIoBad, WrongShapes) {
                   {"/bonds/length0", "29 rows"});
 }
 
+// A few-kB file declaring 10^9 particles (HDF5 allocates storage late, so the file stays small):
+// refused with the memory estimate before the 24 GB are allocated (issue 11).
+TEST_F(StructureIoBad, DeclaredRowsBeyondMemory) {
+  using P = H5::PredType;
+  const std::string p = make([&](H5::H5File& f) {
+    putDataset(f, "/particles/position", P::NATIVE_DOUBLE, {1000000000ull, 3}, std::vector<double>{});
+  });
+  EXPECT_LT(std::filesystem::file_size(p), 1u << 20);
+  expectReadError(p, {"/particles/position", "declares 1000000000 rows", "GB"});
+}
+
 TEST_F(StructureIoBad, WrongTypeClass) {
   using P = H5::PredType;
   expectReadError(make([](H5::H5File& f) {
