@@ -144,7 +144,9 @@ void validateScene(const Scene& s) {
   for (std::size_t w = 0; w < s.walls.size(); ++w) {
     const WallSpec& q = s.walls[w];
     if (!finite(q.point)) fail(name("walls", w, "point"), str(q.point), "finite");
-    if (!(finite(q.normal) && norm(q.normal) > 0)) fail(name("walls", w, "normal"), str(q.normal), "a finite non-zero vector");
+    // |n| must be finite too: [0, 0, 1e200] has an infinite norm and would normalize to zero
+    if (!(finite(q.normal) && norm(q.normal) > 0 && std::isfinite(norm(q.normal))))
+      fail(name("walls", w, "normal"), str(q.normal), "a finite non-zero vector of finite length (components below ~1e150)");
     if (!finite(q.velocity)) fail(name("walls", w, "velocity"), str(q.velocity), "finite");
     if (q.material >= materials)
       fail(name("walls", w, "material"), std::to_string(q.material), "< " + std::to_string(materials) + " (particleMaterials)");

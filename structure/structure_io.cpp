@@ -323,7 +323,9 @@ void validateStructure(const Structure& s, const std::string& where) {
 
   auto finite = [](double v) { return std::isfinite(v); };
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
-  checkEach(s.position, where, "/particles/position", finite, "finite coordinates in m");
+  // |x| <= 1 km: a pellet is millimetres, and +-1.5e308 overflows every distance computed from it
+  checkEach(s.position, where, "/particles/position", [](double v) { return std::isfinite(v) && std::fabs(v) <= 1e3; },
+            "finite coordinates in m within +-1000 m");
   checkEach(s.radius, where, "/particles/radius", positive, "a finite radius > 0 m");
   checkEach(
       s.externalArea, where, "/particles/external_area",
@@ -339,6 +341,22 @@ void validateStructure(const Structure& s, const std::string& where) {
     if (i < 0 || j < 0 || i >= std::int64_t(n) || j >= std::int64_t(n))
       bad("particle indices in [0, " + std::to_string(n) + ")");
     if (i == j) bad("two different particles (no self-bond)");
+    const double rmin = std::min(s.radius[std::size_t(i)], s.radius[std::size_t(j)]);
+    if (s.bondRadius[b] > rmin)
+      throw InputError(where + ": /bonds/radius[" + std::to_string(b) + "] is " + num(s.bondRadius[b]) +
+                       " m, wider than particle " + std::to_string(s.radius[std::size_t(i)] <= s.radius[std::size_t(j)] ? i : j) +
+                       " (radius " + num(rmin) + " m); expected a bond no wider than its smaller particle");
+  }
+  {  // every pair at most once
+    std::vector<std::pair<std::pair<std::int64_t, std::int64_t>, std::size_t>> key(m);
+    for (std::size_t b = 0; b < m; ++b)
+      key[b] = {{std::min(s.pair[2 * b], s.pair[2 * b + 1]), std::max(s.pair[2 * b], s.pair[2 * b + 1])}, b};
+    std::sort(key.begin(), key.end());
+    for (std::size_t k = 1; k < m; ++k)
+      if (key[k].first == key[k - 1].first)
+        throw InputError(where + ": /bonds/pair[" + std::to_string(key[k - 1].second) + "] and [" +
+                         std::to_string(key[k].second) + "] both join particles " + std::to_string(key[k].first.first) +
+                         " and " + std::to_string(key[k].first.second) + "; expected each pair at most once");
   }
   for (const auto& [key, value] : s.attributes) {
     if (key.empty() || kReservedAttributes.count(key))

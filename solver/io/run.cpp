@@ -177,6 +177,8 @@ std::string RunSummary::summaryText() const {
 
 namespace {
 
+constexpr double kMaxPlannedSteps = 1e10;  // ~a month of a 0.3 ms GPU step
+
 // The run itself, for the chosen real type T (runScene has read and checked the inputs).
 template <class T>
 RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Checkpoint>& cp,
@@ -193,6 +195,15 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
     throw InputError(m);
   }
   Simulation<T>& sim = *simHolder;
+  // A step that can never reach the end (dt = 1e-300: a run that never ends while its history
+  // grows by ~100 MB/s) is refused unless a step limit bounds it.
+  if (cfg.stop.endTime > 0 && cfg.stop.maxSteps == 0 && cfg.stop.endTime / sim.dt() > kMaxPlannedSteps) {
+    char b[240];
+    std::snprintf(b, sizeof b, ": time.dt = %.4g s gives %.3g steps to time.end_time = %.4g s; expected at most %.0e "
+                  "(a larger dt or dt_fraction_of_critical, or stop.max_steps)", double(sim.dt()), cfg.stop.endTime / sim.dt(),
+                  cfg.stop.endTime, kMaxPlannedSteps);
+    throw InputError(cfg.sceneFile + b);
+  }
   HistoryTable history = makeHistoryTable(cfg.scene.walls.size());
   std::optional<CoupledTransport<T>> coupled;
   if (cfg.scene.thermal.thermal) {

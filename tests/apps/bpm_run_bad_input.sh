@@ -59,6 +59,12 @@ expect2 "--out" -- --scene "$good"
 # A block this machine cannot hold is refused from the scene, before a particle is made.
 printf 'format_version = 1\n[physics]\nmechanics = true\n[[particle_material]]\nname = "wood"\n[[block]]\nsize = [1000, 1000, 1000]\nradius = 130e-6\nspacing = 262e-6\nbond_radius = 60e-6\n[time]\ndt = 1e-9\nend_time = 1e-6\n' > "$dir/huge_block.toml"
 expect2 "huge_block.toml" "block[0].size" "this machine has" -- --scene "$dir/huge_block.toml" --out "$dir/r.h5"
+# A step that never reaches the end (the history would grow by ~100 MB/s) and a wall normal whose
+# length overflows (it normalized to zero) are refused.
+sed -e 's/^dt = 4.5e-9/dt = 1e-300/' "$good" > "$dir/tiny_dt.toml"
+expect2 "tiny_dt.toml" "time.dt = 1e-300" "stop.max_steps" -- --scene "$dir/tiny_dt.toml" --out "$dir/r.h5"
+sed -e 's/^normal = \[1.0, 0.0, 0.0\]/normal = [0.0, 0.0, 1e200]/' "$src/data/scenes/demo-compression.toml" > "$dir/wall.toml"
+expect2 "wall.toml" "wall[0].normal" "finite length" -- --scene "$dir/wall.toml" --structure "$src/data/structures/cylinder-R3mm-L15mm.h5" --out "$dir/r.h5"
 # An existing output (or a sidecar of it) is not replaced without --force (issue 11), nor a device.
 "$bin" -q --scene "$good" --out "$dir/once.h5" > /dev/null 2>&1 || { echo "FAIL: good scene did not run"; fail=1; }
 expect2 "once.h5" "exists; pass --force" -- --scene "$good" --out "$dir/once.h5"

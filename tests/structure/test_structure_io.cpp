@@ -13,6 +13,7 @@
 #include <functional>
 #include <limits>
 #include <random>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -35,13 +36,15 @@ Structure randomStructure(std::size_t n, std::size_t m, bool externalArea, unsig
     s.radius.push_back(rad(rng));
     if (externalArea) s.externalArea.push_back(i % 3 ? 0.0 : rad(rng) * rad(rng));
   }
+  std::set<std::pair<std::int64_t, std::int64_t>> used;  // each pair once (validateStructure)
   for (std::size_t b = 0; b < m; ++b) {
     std::int64_t i = idx(rng), j = idx(rng);
     if (i == j) j = (i + 1) % std::int64_t(n);
     if (i > j) std::swap(i, j);
+    while (!used.insert({i, j}).second) j = j + 1 < std::int64_t(n) && j + 1 != i ? j + 1 : (i + 1) % std::int64_t(n);
     s.pair.push_back(i);
     s.pair.push_back(j);
-    s.bondRadius.push_back(rad(rng) * 0.5);
+    s.bondRadius.push_back(rad(rng) * 0.5 * std::min(s.radius[i], s.radius[j]) / 150e-6);  // no wider than its particles
     double d2 = 0;
     for (int k = 0; k < 3; ++k) d2 += std::pow(s.position[3 * i + k] - s.position[3 * j + k], 2);
     s.bondLength0.push_back(std::sqrt(d2));
@@ -380,6 +383,23 @@ TEST_F(StructureIoBad, BadValues) {
                   {"/particles/external_area[2]"});
   expectReadError(withValue("/bonds/radius", 30, 4, -2e-5), {"/bonds/radius[4]"});
   expectReadError(withValue("/bonds/length0", 30, 0, nan), {"/bonds/length0[0]"});
+  // finite but absurd: a position of 1.5e308 m (every distance from it overflows), a bond wider
+  // than its particles (make()'s particles are 50-150 um), a pair twice
+  expectReadError(withValue("/particles/position", 60, 7, 1.5e308), {"/particles/position[7]", "within +-1000 m"});
+  expectReadError(make([&](H5::H5File& f) {
+                    auto d = doubles(30, 1e-5);
+                    d[4] = 1e-3;
+                    putDataset(f, "/bonds/radius", P::NATIVE_DOUBLE, {30}, d);
+                  }),
+                  {"/bonds/radius[4]", "wider than particle"});
+  expectReadError(make([](H5::H5File& f) {
+                    H5::DataSet d = f.openDataSet("/bonds/pair");
+                    std::vector<std::int64_t> p(60);
+                    d.read(p.data(), H5::PredType::NATIVE_INT64);
+                    p[2] = p[1], p[3] = p[0];  // bond 1 = bond 0 reversed
+                    d.write(p.data(), H5::PredType::NATIVE_INT64);
+                  }),
+                  {"/bonds/pair[0] and [1]", "at most once"});
 }
 
 TEST_F(StructureIoBad, BadBondIndices) {
