@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   using namespace pbpm;
   CLI::App app{"bpm-run: run a bonded-particle scene (scene.toml, docs/scene.md) and write results.h5 "
                "(docs/results.md)"};
+  app.option_defaults()->always_capture_default();  // --help shows every default
   RunOptions opt;
   std::string backend = "cpu";
   int threads = 0;

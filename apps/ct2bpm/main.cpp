@@ -10,6 +10,7 @@ GlobalOptions gGlobal;
 int main(int argc, char** argv) {
   using namespace pbpm;
   CLI::App app{"ct2bpm: microCT volume or pellet phantom -> OpenVDB mask -> surface / bonded-particle structure"};
+  app.option_defaults()->always_capture_default();  // --help shows every default
   app.require_subcommand(1);
   app.add_flag("-q,--quiet", app::gGlobal.quiet, "no progress output");
   app.add_option("--threads", app::gGlobal.threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);

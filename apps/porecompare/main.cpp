@@ -115,6 +115,7 @@ std::vector<double> scaled(const std::vector<double>& v, double f) {
 
 int main(int argc, char** argv) {
   CLI::App cli{"porecompare: voxelize a simulated pellet and compare its porosity and pores with the CT"};
+  cli.option_defaults()->always_capture_default();  // --help shows every default
   app::MaskSource src;
   src.addOptions(cli, true);
   std::string structure, results, snapshot = "last", out, hullClosing = "500um", probe = "100um";

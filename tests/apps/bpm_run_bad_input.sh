@@ -65,6 +65,9 @@ sed -e 's/^dt = 4.5e-9/dt = 1e-300/' "$good" > "$dir/tiny_dt.toml"
 expect2 "tiny_dt.toml" "time.dt = 1e-300" "stop.max_steps" -- --scene "$dir/tiny_dt.toml" --out "$dir/r.h5"
 sed -e 's/^normal = \[1.0, 0.0, 0.0\]/normal = [0.0, 0.0, 1e200]/' "$src/data/scenes/demo-compression.toml" > "$dir/wall.toml"
 expect2 "wall.toml" "wall[0].normal" "finite length" -- --scene "$dir/wall.toml" --structure "$src/data/structures/cylinder-R3mm-L15mm.h5" --out "$dir/r.h5"
+# --help states the defaults (exit 0).
+"$bin" --help > "$dir/help.txt" 2>&1 || { echo "FAIL: --help exit code"; fail=1; }
+grep -qF -- "=cpu" "$dir/help.txt" && grep -qF -- "--force" "$dir/help.txt" || { echo "FAIL: --help lacks defaults or --force"; fail=1; }
 # An existing output (or a sidecar of it) is not replaced without --force (issue 11), nor a device.
 "$bin" -q --scene "$good" --out "$dir/once.h5" > /dev/null 2>&1 || { echo "FAIL: good scene did not run"; fail=1; }
 expect2 "once.h5" "exists; pass --force" -- --scene "$good" --out "$dir/once.h5"

@@ -45,5 +45,7 @@ rm -f "$dir/keep.mha"
 # Parameters that ask for more than the machine has are refused with the estimate, before allocating.
 expect2 "below the voxel size" build --cylinder 1mm,1mm --radius 2um --out "$dir/s.h5"
 expect2 "this machine has" build --cylinder 20mm,40mm --out "$dir/s.h5"
+"$bin" mask --help > "$dir/help.txt" 2>&1 || { echo "FAIL: mask --help exit code"; fail=1; }
+grep -qF -- "--raw-header UINT=0" "$dir/help.txt" || { echo "FAIL: mask --help lacks its defaults"; fail=1; }
 if ls "$dir" | grep -q -e '\.tmp-' -e '^m\.vdb$' -e '^p\.mha$'; then echo "FAIL: partial output left: $(ls "$dir")"; fail=1; fi
 exit $fail
