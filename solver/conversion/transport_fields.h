@@ -2,7 +2,8 @@
 // The one list of what a transport state carries across a restart: every evolving per-particle and
 // per-bond field of TransportState with its dataset name and unit, and every scalar (balances,
 // clocks, the surface triggers). The checkpoint writer, reader and checksum
-// (solver/io/results_checkpoint.cpp) and the restore into a fresh state (run_thermal.cpp) walk it,
+// (solver/io/results_checkpoint.cpp) and the restore into a fresh state (run_thermal.cpp) walk it
+// (f receives a member pointer: s.*member is the field of a state s),
 // so a new field is added here once. The order is the file's and the checksum's: append, never
 // reorder (a reordered list would reject every earlier checkpoint's checksum).
 //
@@ -52,19 +53,6 @@ void forEachTransportScalarMember(F&& f) {
   f("last_limit", &S::lastLimit);
   f("surface_broken", &S::surfaceBroken);
   f("surface_time", &S::surfaceTime);
-}
-
-// The same on one state: f(name, unit, vector&, FieldOn, optional) and f(name, scalar&); S is
-// TransportState or const TransportState.
-template <class S, class F>
-void forEachTransportField(S& s, F&& f) {
-  forEachTransportFieldMember([&](const char* name, const char* unit, auto member, FieldOn on, bool optional) {
-    f(name, unit, s.*member, on, optional);
-  });
-}
-template <class S, class F>
-void forEachTransportScalar(S& s, F&& f) {
-  forEachTransportScalarMember([&](const char* name, auto member) { f(name, s.*member); });
 }
 
 }  // namespace pbpm

@@ -38,8 +38,8 @@ std::string checkpointChecksum(const State<double>& s, const TransportState* t) 
   for (const auto& w : s.walls.plane) one(w.point), one(w.normal), one(w.velocity);
   add(s.walls.material), add(s.wallShear), add(s.contacts.pair), add(s.contacts.shear);
   if (t) {
-    forEachTransportScalar(*t, [&](const char*, const auto& x) { one(x); });
-    forEachTransportField(*t, [&](const char*, const char*, const auto& v, FieldOn, bool) { add(v); });
+    forEachTransportScalarMember([&](const char*, auto member) { one(t->*member); });
+    forEachTransportFieldMember([&](const char*, const char*, auto member, FieldOn, bool) { add(t->*member); });
   }
   return h.hex();
 }
@@ -146,11 +146,11 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
   put(cg, "shear", s.contacts.shear, "m", true);
   if (t) {
     Hid tg = group(c, "transport");
-    forEachTransportScalar(*t, [&](const char* name, const auto& x) {
-      scalarAttr<std::decay_t<decltype(x)>>(tg, name, x);
+    forEachTransportScalarMember([&](const char* name, auto member) {
+      scalarAttr<std::decay_t<decltype(t->*member)>>(tg, name, t->*member);
     });
-    forEachTransportField(*t, [&](const char* name, const char* unit, const auto& v, FieldOn, bool optional) {
-      if (!(optional && v.empty())) put(tg, name, v, unit, true);
+    forEachTransportFieldMember([&](const char* name, const char* unit, auto member, FieldOn, bool optional) {
+      if (!(optional && (t->*member).empty())) put(tg, name, t->*member, unit, true);
     });
   } else if (H5Lexists(c, "transport", H5P_DEFAULT) > 0) {
     H5Ldelete(c, "transport", H5P_DEFAULT);
@@ -274,11 +274,13 @@ Checkpoint readCheckpoint(const std::string& path) {
   if (r.exists(C + "/transport")) {
     const std::string T = C + "/transport";
     TransportState t;
-    forEachTransportScalar(t, [&](const char* name, auto& x) { x = r.attr<std::decay_t<decltype(x)>>(T, name); });
-    forEachTransportField(t, [&](const char* name, const char*, auto& v, FieldOn on, bool optional) {
+    forEachTransportScalarMember([&](const char* name, auto member) {
+      t.*member = r.attr<std::decay_t<decltype(t.*member)>>(T, name);
+    });
+    forEachTransportFieldMember([&](const char* name, const char*, auto member, FieldOn on, bool optional) {
       const std::string d = T + "/" + name;
       if (optional && !r.exists(d)) return;
-      v = r.read<typename std::decay_t<decltype(v)>::value_type>(d, 0, on == FieldOn::Particle ? n : m);
+      t.*member = r.read<typename std::decay_t<decltype(t.*member)>::value_type>(d, 0, on == FieldOn::Particle ? n : m);
     });
     t.pair = b.pair;  // the transport's bonds are the mechanics' (same order)
     cp.transport = std::move(t);
