@@ -4,13 +4,15 @@
 // and union by size). A particle joined by no intact bond is a fragment of its own. Components are
 // numbered 0, 1, ... in the order of their smallest particle index, so the labels do not depend on
 // the bond order; inactive (removed) particles get kNoFragment.
-// Header-only and dependency-free: bpm-run writes the labels and the history columns, porecompare
+// Header-only (common/union_find.h): bpm-run writes the labels and the history columns, porecompare
 // reads them back (analysis/ is the library of the third program; DESIGN.md layout).
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <numeric>
 #include <vector>
+
+#include "common/union_find.h"
 
 namespace pbpm {
 
@@ -41,27 +43,17 @@ struct Fragments {
 template <class Pair, class Joined, class Active>
 Fragments findFragments(std::size_t n, const std::vector<Pair>& pairs, Joined joined, Active active,
                         const double* mass = nullptr) {
-  std::vector<std::uint32_t> parent(n), rank(n, 1);
-  std::iota(parent.begin(), parent.end(), 0u);
-  const auto find = [&](std::uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
+  UnionFind sets(n);
   for (std::size_t b = 0; b < pairs.size(); ++b) {
     const std::uint32_t i = pairs[b].i, j = pairs[b].j;
-    if (!joined(b) || !active(i) || !active(j)) continue;
-    std::uint32_t a = find(i), c = find(j);
-    if (a == c) continue;
-    if (rank[a] < rank[c]) std::swap(a, c);
-    parent[c] = a;
-    rank[a] += rank[c];
+    if (joined(b) && active(i) && active(j)) sets.join(i, j);
   }
   Fragments f;
   f.id.assign(n, kNoFragment);
   std::vector<std::uint32_t> label(n, kNoFragment);  // root -> fragment
   for (std::size_t k = 0; k < n; ++k) {
     if (!active(k)) continue;
-    const std::uint32_t r = find(static_cast<std::uint32_t>(k));
+    const std::uint32_t r = sets.find(static_cast<std::uint32_t>(k));
     if (label[r] == kNoFragment) {
       label[r] = f.count();
       f.size.push_back(0);

@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <array>
-#include <numeric>
-#include <unordered_map>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <unordered_map>
 
+#include "common/union_find.h"
 #include "imaging/morphology.h"
 #include "imaging/surface.h"
 #include "imaging/voxelize.h"
@@ -28,22 +28,6 @@ GridGeometry latticeBox(const double* lo, const double* hi, double rmax, double 
   }
   return g;
 }
-
-struct UnionFind {
-  std::vector<std::uint32_t> parent;
-  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  std::uint32_t find(std::uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  bool join(std::uint32_t a, std::uint32_t b) {
-    a = find(a), b = find(b);
-    if (a == b) return false;
-    if (a > b) std::swap(a, b);
-    parent[b] = a;
-    return true;
-  }
-};
 
 }  // namespace
 
@@ -112,8 +96,13 @@ std::vector<std::uint32_t> surfaceClusters(const AreaQuery& q, double reach) {
       active.push_back(k);
     }
   }
-  std::vector<std::uint32_t> label(n);
-  for (std::size_t p = 0; p < n; ++p) label[p] = uf.find(std::uint32_t(p));
+  // label: the smallest particle of the cluster (the first one met in index order)
+  std::vector<std::uint32_t> label(n), first(n, 0xffffffffu);
+  for (std::size_t p = 0; p < n; ++p) {
+    std::uint32_t& f = first[uf.find(std::uint32_t(p))];
+    if (f == 0xffffffffu) f = std::uint32_t(p);
+    label[p] = f;
+  }
   return label;
 }
 
@@ -129,27 +118,29 @@ public:
     const std::size_t n = q.position->size();
     if (n == 0) return {};
     ++calls_;
-    std::vector<double> area(n, 0.0);
-    if (!clustered_) {
-      std::vector<std::uint32_t> all(n);
-      std::iota(all.begin(), all.end(), 0u);
-      detect(q, all, area);
-      clusters_ = 1;
-      return area;
-    }
     // Particles far apart (fragments that flew off) do not share a grid: the grid of their common
     // bounding box grows with the cube of the distance (a 10 cm cloud of 24 um voxels is 10^11
     // voxels). Each cluster of spheres whose dilations could touch gets its own window of the
     // same lattice; the result is the whole-domain one (test_area_provider compares them).
-    const double reach = (probeRadiusVoxels(opt_.probeDiameter, h_) + 3) * h_;
-    const std::vector<std::uint32_t> label = surfaceClusters(q, reach);
-    std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> members;
-    for (std::size_t p = 0; p < n; ++p) members[label[p]].push_back(std::uint32_t(p));
-    std::vector<std::uint32_t> roots;
-    for (const auto& [root, m] : members) roots.push_back(root);
-    std::sort(roots.begin(), roots.end());
-    clusters_ = roots.size();
-    for (const std::uint32_t root : roots) detect(q, members[root], area);
+    std::vector<std::uint32_t> label(n, 0);
+    if (clustered_) label = surfaceClusters(q, (probeRadiusVoxels(opt_.probeDiameter, h_) + 3) * h_);
+    // Members and intact bonds of each cluster, gathered once (clusters in the order of their
+    // smallest particle; local_: a particle's index within its cluster).
+    std::vector<std::uint32_t> cluster(n);
+    std::vector<std::vector<std::uint32_t>> members, bonds;
+    local_.resize(n);
+    for (std::size_t p = 0; p < n; ++p) {
+      if (label[p] == p) members.emplace_back();  // a cluster's first particle (label 0 for all: one grid)
+      cluster[p] = label[p] == p ? std::uint32_t(members.size() - 1) : cluster[label[p]];
+      local_[p] = std::uint32_t(members[cluster[p]].size());
+      members[cluster[p]].push_back(std::uint32_t(p));
+    }
+    bonds.resize(members.size());
+    for (std::size_t b = 0; b < q.pair->size(); ++b)
+      if ((*q.intact)[b]) bonds[cluster[(*q.pair)[b].i]].push_back(std::uint32_t(b));  // a bond joins one cluster
+    clusters_ = members.size();
+    std::vector<double> area(n, 0.0);
+    for (std::size_t c = 0; c < members.size(); ++c) detect(q, members[c], bonds[c], area);
     return area;
   }
 
@@ -162,12 +153,12 @@ public:
   }
 
 private:
-  // The surface of the particles `ids` (and the intact bonds between them) on their own grid.
-  void detect(const AreaQuery& q, const std::vector<std::uint32_t>& ids, std::vector<double>& area) {
+  // The surface of the particles `ids` and the intact bonds `bondIds` between them on their own grid.
+  void detect(const AreaQuery& q, const std::vector<std::uint32_t>& ids, const std::vector<std::uint32_t>& bondIds,
+              std::vector<double>& area) {
     const std::size_t m = ids.size();
     double lo[3], hi[3], rmax = 0;
     for (int a = 0; a < 3; ++a) lo[a] = std::numeric_limits<double>::infinity(), hi[a] = -lo[a];
-    local_.assign(q.position->size(), kNone);
     pos_.resize(3 * m);
     rad_.resize(m);
     for (std::size_t k = 0; k < m; ++k) {
@@ -176,17 +167,13 @@ private:
       for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], c[a]), hi[a] = std::max(hi[a], c[a]), pos_[3 * k + a] = c[a];
       rad_[k] = (*q.radius)[ids[k]];
       rmax = std::max(rmax, rad_[k]);
-      local_[ids[k]] = std::uint32_t(k);
     }
     const GridGeometry g = latticeBox(lo, hi, rmax, h_);
     pair_.clear();
     bondRadius_.clear();
-    for (std::size_t b = 0; b < q.pair->size(); ++b) {
-      if (!(*q.intact)[b]) continue;
-      const std::uint32_t i = local_[(*q.pair)[b].i], j = local_[(*q.pair)[b].j];
-      if (i == kNone || j == kNone) continue;  // an intact bond joins one cluster
-      pair_.push_back(i);
-      pair_.push_back(j);
+    for (const std::uint32_t b : bondIds) {
+      pair_.push_back(local_[(*q.pair)[b].i]);
+      pair_.push_back(local_[(*q.pair)[b].j]);
       bondRadius_.push_back((*q.bondRadius)[b]);
     }
     const ParticlesView particles{pos_.data(), rad_.data(), m};
@@ -200,7 +187,6 @@ private:
     for (std::size_t k = 0; k < m; ++k) area[ids[k]] = a[k];
   }
 
-  static constexpr std::uint32_t kNone = 0xffffffffu;
   double h_;
   bool clustered_;
   SurfaceOptions opt_;
