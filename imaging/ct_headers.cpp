@@ -54,11 +54,21 @@ std::optional<double> unitMetres(const std::string& unit) {
 }
 
 // ---- header inspection: does the header really carry a voxel size? --------------------------
+namespace {
+// The whole of `s` as an integer (a sign allowed), or nothing.
+std::optional<long long> digits(const std::string& s) {
+  long long v = 0;
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || ec != std::errc() || p != s.data() + s.size()) return std::nullopt;
+  return v;
+}
+}  // namespace
+
 MetaHeader scanMetaHeader(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, "cannot be opened");
   MetaHeader m;
-  std::string line, data, ndims, dimSize, headerSize = "0", type;
+  std::string line, data, ndims, dimSize, headerSize = "0";
   for (int n = 0; n < 1000 && data.empty() && std::getline(in, line); ++n) {
     const auto eq = line.find('=');
     if (eq == std::string::npos) continue;
@@ -68,36 +78,28 @@ MetaHeader scanMetaHeader(const std::string& path) {
     else if (key == "HeaderSize") headerSize = val;
     else if (key == "NDims") ndims = val;
     else if (key == "DimSize") dimSize = val;
-    else if (key == "ElementType") type = val;
     else if (key == "BinaryDataByteOrderMSB" || key == "ElementByteOrderMSB") m.msb = lower(val) == "true";
     else if (key == "ElementDataFile") data = val;  // always the last header line
   }
   // What ITK's reader loops on (NDims = -3 never returns) or reads wrongly is refused here.
-  const auto integer = [](const std::string& t, long long& v) {
-    const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
-    return r.ec == std::errc() && r.ptr == t.data() + t.size();
-  };
   long long nd = 0;
-  if (!ndims.empty() && (!integer(ndims, nd) || nd < 2 || nd > 4))
-    fail(path, "MetaImage NDims = " + ndims + ": expected 2, 3 (or 4 with a single 4th index)");
+  if (!ndims.empty()) {
+    const auto v = digits(ndims);
+    if (!v || *v < 2 || *v > 4) fail(path, "MetaImage NDims = " + ndims + ": expected 2, 3 (or 4 with a single 4th index)");
+    nd = *v;
+  }
   if (!dimSize.empty() && nd > 0) {
     std::istringstream d(dimSize);
     long long count = 0;
-    for (std::string tok; d >> tok; ++count) {
-      long long v = 0;
-      if (!integer(tok, v) || v <= 0)
+    for (std::string tok; d >> tok; ++count)
+      if (const auto v = digits(tok); !v || *v <= 0)
         fail(path, "MetaImage DimSize = " + dimSize + ": expected " + std::to_string(nd) + " positive integers");
-    }
     if (count != nd) fail(path, "MetaImage DimSize = " + dimSize + ": expected " + std::to_string(nd) + " positive integers");
   }
-  long long hs = 0;
-  if (!integer(headerSize, hs) || hs < -1)
+  const auto hsv = digits(headerSize);
+  if (!hsv || *hsv < -1)
     fail(path, "MetaImage HeaderSize = " + headerSize + ": expected a byte count >= 0, or -1 (data at the end of the file)");
-  static const std::pair<const char*, std::size_t> sizes[] = {
-      {"MET_UCHAR", 1}, {"MET_CHAR", 1}, {"MET_USHORT", 2}, {"MET_SHORT", 2}, {"MET_UINT", 4}, {"MET_INT", 4},
-      {"MET_ULONG", 8}, {"MET_LONG", 8}, {"MET_ULONG_LONG", 8}, {"MET_LONG_LONG", 8}, {"MET_FLOAT", 4}, {"MET_DOUBLE", 8}};
-  for (const auto& [name, bytes] : sizes)
-    if (type == name) m.elementBytes = bytes;
+  const long long hs = *hsv;
   // A file list or a pattern ("slice%03d.raw 1 10 1") is left to ITK; a name may hold spaces.
   if (data.empty() || lower(data).rfind("list", 0) == 0 || data.find('%') != std::string::npos) return m;
   if (data == "LOCAL") {
@@ -163,15 +165,6 @@ NrrdHeader scanNrrdHeader(const std::string& path) {
 }
 
 // ---- slice lists ----------------------------------------------------------------------------
-namespace {
-std::optional<long long> digits(const std::string& s) {
-  long long v = 0;
-  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (s.empty() || ec != std::errc() || p != s.data() + s.size()) return std::nullopt;
-  return v;
-}
-}  // namespace
-
 // TIFF files of a folder sorted by the last number in their names, optionally cut to
 // [first, last]; the numbers must be consecutive (a gap means a lost slice).
 std::vector<std::string> folderSlices(const std::string& dir, int first, int last) {

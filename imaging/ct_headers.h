@@ -43,7 +43,6 @@ struct MetaHeader {
   bool dataAtEnd = false;         // HeaderSize = -1: the data are the file's last bytes
   bool compressed = false;        // CompressedData = True (zlib): dataFile holds the stream
   bool msb = false;               // BinaryDataByteOrderMSB / ElementByteOrderMSB = True
-  std::size_t elementBytes = 0;   // from ElementType (0: unknown to the scan)
 };
 // Also refuses (exit 2) what ITK's MetaImage reader would loop on or misread: NDims outside 2-4,
 // DimSize not NDims positive integers, HeaderSize below -1.
@@ -89,7 +88,7 @@ void writeMhd(const AnyVolume& v, const std::filesystem::path& target);
 // ---- voxel buffers, raw data, voxel size (ct_voxels.cpp) --------------------------------------
 // A zeroed volume of AnyVolume alternative `typeIndex` (0 uint8, 1 uint16, 2 int16, else float);
 // throws InputError naming `path` when it does not fit in memory.
-AnyVolume allocate(int typeIndex, const GridGeometry& g, const std::string& path);  // requireFitsInMemory first
+AnyVolume allocate(int typeIndex, const GridGeometry& g, const std::string& path);
 // Refuses (exit 2, with the estimate) a volume whose voxels would take more than 75 % of the
 // machine's physical memory, before anything is allocated.
 void requireFitsInMemory(const std::string& path, const std::array<long long, 3>& dims, std::size_t bytesPerVoxel);

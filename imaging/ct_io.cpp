@@ -187,19 +187,6 @@ void requireBytes(const std::string& file, std::uintmax_t size, std::uintmax_t o
                  (header == file ? "" : " '" + header + "'") + " expects " + std::to_string(need) + " (truncated file?)");
 }
 
-// A check hook: the plain data in `dataFile` after `offset` must be complete (ITK's MetaImage
-// reader may not notice short data, and its NRRD reader reports it in a teem trace).
-std::function<void(itk::ImageIOBase&)> dataSizeCheck(const std::string& dataFile, std::uintmax_t offset,
-                                                     const std::string& header) {
-  if (dataFile.empty()) return {};  // compressed or split data: ITK checks what it decodes
-  return [=](itk::ImageIOBase& io) {
-    std::error_code ec;
-    const auto size = fs::file_size(dataFile, ec);
-    if (ec) fail(header, "data file '" + dataFile + "' named in the header does not exist");
-    requireBytes(dataFile, size, offset, io.GetImageSizeInBytes(), header);
-  };
-}
-
 // zlib's deflate never compresses by more than 1032:1: a compressed stream of n bytes cannot hold
 // more than 1032 n, so a header claiming more is refused before anything is allocated.
 constexpr std::uintmax_t kMaxDeflateRatio = 1032;
@@ -209,6 +196,24 @@ void requireInflatable(const std::string& file, std::uintmax_t compressed, std::
   fail(file, "holds " + std::to_string(compressed) + " bytes of compressed voxel data, which inflate to at most " +
                  std::to_string(compressed * kMaxDeflateRatio) + "; the header" + (header == file ? "" : " '" + header + "'") +
                  " expects " + std::to_string(need) + " (truncated file or wrong dimensions?)");
+}
+
+// A check hook: the data in `dataFile` after `offset` (atEnd: its last bytes) must be complete, or
+// for compressed data able to inflate to the header's size (ITK's MetaImage reader zero-fills short
+// data, plain or compressed, without an error; its NRRD reader reports it in a teem trace).
+std::function<void(itk::ImageIOBase&)> dataSizeCheck(const std::string& dataFile, std::uintmax_t offset,
+                                                     const std::string& header, bool atEnd = false,
+                                                     bool compressed = false) {
+  if (dataFile.empty()) return {};  // split data or a file list: ITK reads them
+  return [=](itk::ImageIOBase& io) {
+    std::error_code ec;
+    const auto size = fs::file_size(dataFile, ec);
+    if (ec) fail(header, "data file '" + dataFile + "' named in the header does not exist");
+    const std::uintmax_t need = io.GetImageSizeInBytes();
+    const std::uintmax_t from = atEnd ? (size >= need ? size - need : 0) : offset;
+    if (compressed) requireInflatable(dataFile, size > from ? size - from : 0, need, header);
+    else requireBytes(dataFile, size, from, need, header);
+  };
 }
 
 // Inflates the zlib (or gzip) stream at `offset` of `file` into dst; returns the bytes written
@@ -242,29 +247,18 @@ AnyVolume readMeta(const std::string& path, Header& h, ReadHooks hooks, Progress
   const auto mh = scanMetaHeader(path);
   h.hasSpacing = mh.hasSpacing;
   auto io = itk::MetaImageIO::New();
-  if (!mh.dataFile.empty()) {
-    // ITK's MetaImage reader zero-fills short data (plain or compressed) without an error
-    hooks.check = [mh, path](itk::ImageIOBase& io) {
-      std::error_code ec;
-      const auto size = fs::file_size(mh.dataFile, ec);
-      if (ec) fail(path, "data file '" + mh.dataFile + "' named in the header does not exist");
-      const std::uintmax_t need = io.GetImageSizeInBytes();
-      const std::uintmax_t offset = mh.dataAtEnd ? (size >= need ? size - need : 0) : mh.dataOffset;
-      if (mh.compressed) requireInflatable(mh.dataFile, size > offset ? size - offset : 0, need, path);
-      else requireBytes(mh.dataFile, size, offset, need, path);
+  hooks.check = dataSizeCheck(mh.dataFile, mh.dataOffset, path, mh.dataAtEnd, mh.compressed);
+  if (!mh.dataFile.empty() && mh.compressed)  // inflated here: ITK would zero-fill a short stream
+    hooks.read = [mh, path](itk::ImageIOBase& io, void* dst) {
+      const std::size_t need = io.GetImageSizeInBytes();
+      const std::size_t got = inflateInto(mh.dataFile, mh.dataOffset, dst, need);
+      if (got < need)
+        fail(mh.dataFile, "inflates to " + std::to_string(got) + " bytes of voxel data; the header" +
+                              (mh.dataFile == path ? "" : " '" + path + "'") + " expects " + std::to_string(need) +
+                              " (truncated or damaged compressed data)");
+      if (mh.msb && io.GetComponentSize() > 1) swapBytes(dst, io.GetComponentSize(), need / io.GetComponentSize());
+      return true;
     };
-    if (mh.compressed)
-      hooks.read = [mh, path](itk::ImageIOBase& io, void* dst) {
-        const std::size_t need = io.GetImageSizeInBytes();
-        const std::size_t got = inflateInto(mh.dataFile, mh.dataOffset, dst, need);
-        if (got < need)
-          fail(mh.dataFile, "inflates to " + std::to_string(got) + " bytes of voxel data; the header" +
-                                (mh.dataFile == path ? "" : " '" + path + "'") + " expects " + std::to_string(need) +
-                                " (truncated or damaged compressed data)");
-        if (mh.msb && io.GetComponentSize() > 1) swapBytes(dst, io.GetComponentSize(), need / io.GetComponentSize());
-        return true;
-      };
-  }
   return readWithIO(*io, path, "MetaImage", h, progress, hooks);
 }
 
