@@ -17,11 +17,14 @@ inline std::uintmax_t physicalMemoryBytes() {
   return pages > 0 && page > 0 ? std::uintmax_t(pages) * std::uintmax_t(page) : UINTMAX_MAX;
 }
 
-// Throws InputError "<what> needs X GB ...; this machine has Y GB" when `bytes` (an estimate, in
-// double: products of lying dimensions overflow 64 bits) exceeds 75 % of the physical memory.
+// Whether `bytes` (an estimate, in double: products of lying dimensions overflow 64 bits) fits in
+// 75 % of the physical memory.
+inline bool fitsInMemory(double bytes) { return !(bytes > 0.75 * double(physicalMemoryBytes())); }
+
+// Throws InputError "<what> need X GB; this machine has Y GB ..." unless fitsInMemory(bytes).
 inline void requireFitsInMemory(double bytes, const std::string& what) {
+  if (fitsInMemory(bytes)) return;
   const double have = double(physicalMemoryBytes());
-  if (!(bytes > 0.75 * have)) return;
   char b[160];
   std::snprintf(b, sizeof b, " need %.3g GB; this machine has %.3g GB of memory (expected at most 75 %% of it)",
                 bytes / 1e9, have / 1e9);

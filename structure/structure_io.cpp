@@ -321,7 +321,6 @@ void validateStructure(const Structure& s, const std::string& where) {
   checkSize(s.pair.size(), 2 * m, where, "/bonds/pair", "2 per bond");
   checkSize(s.bondLength0.size(), m, where, "/bonds/length0", "one per bond");
 
-  auto finite = [](double v) { return std::isfinite(v); };
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   // |x| <= 1 km: a pellet is millimetres, and +-1.5e308 overflows every distance computed from it
   checkEach(s.position, where, "/particles/position", [](double v) { return std::isfinite(v) && std::fabs(v) <= 1e3; },
@@ -375,12 +374,8 @@ void writeStructure(const Structure& s, const std::string& path) {
     throw InputError("structure file '" + path + "': expected an .h5 name; .xdmf is the sidecar's");
   fs::path sidecar = target;
   sidecar.replace_extension(".xdmf");
-  requireWritableParent(target, "structure file");
+  requireWritableParent(target, "structure file");  // also refuses a folder of that name
   requireWritableParent(sidecar, "structure file's sidecar");
-  for (const fs::path& p : {target, sidecar})
-    if (fs::is_directory(p))
-      throw InputError("structure file '" + path + "': '" + p.string() +
-                       "' is a folder; expected a file name");
   silenceHdf5();
 
   // Both files are complete under temporary names before either is renamed, so a failure leaves

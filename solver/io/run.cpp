@@ -374,8 +374,6 @@ RunSummary runScene(const RunOptions& opt) {
         if (!in.empty() && fs::weakly_canonical(in) == w)
           throw InputError("--out '" + opt.out + "': would overwrite the " + what + " file '" + in +
                            "'; expected a new results file name");
-    if (fs::exists(o) && !fs::is_regular_file(o))
-      throw InputError("--out '" + opt.out + "': exists and is not a regular file");
     for (const char* ext : {".xdmf", ".history.csv"}) requireWritableParent(dir / (stem.string() + ext), "--out's sidecar");
   }
 

@@ -232,11 +232,12 @@ void readParticles(Reader& top, RunConfig& c) {
       b.nx = v[0], b.ny = v[1], b.nz = v[2];
       // ~1 kB per particle with its bonds, contacts and the solver's arrays: refused before the
       // particles are made when the machine cannot hold them
-      const double count = double(b.nx) * b.ny * b.nz, have = double(physicalMemoryBytes());
-      if (1024.0 * count > 0.75 * have)
+      const double count = double(b.nx) * b.ny * b.nz;
+      if (!fitsInMemory(1024.0 * count))
         r.failText("size", std::to_string(std::llround(count)) + " particles need ~" +
                                std::to_string(std::llround(count * 1024 / 1e9)) + " GB (about 1 kB each); this machine has " +
-                               std::to_string(std::llround(have / 1e9)) + " GB: expected a block that fits in 75 % of it");
+                               std::to_string(std::llround(double(physicalMemoryBytes()) / 1e9)) +
+                               " GB: expected a block that fits in 75 % of it");
     } else {
       r.failText("size", "missing; expected [nx, ny, nz] particles per edge");
     }
