@@ -9,8 +9,9 @@
 //
 // localThickness(m, d2): per on-voxel the diameter (voxels) of the largest ball inside m that
 // covers it: max over centres c with |x - c|^2 < d2(c) of 2 sqrt(d2(c)). Only the centres whose
-// ball is not inside a neighbour's ball are painted (r_n >= r_c + |n - c| for a 26-neighbour n);
-// the maximum is taken with integer atomics, so the result is independent of the thread count.
+// ball is not inside a neighbour's ball are painted (r_n >= r_c + |n - c| for a 26-neighbour n),
+// row by row as intervals (cost ~ sum of r^2, not r^3); each z slice is written by one task, so
+// the result is independent of the thread count.
 #include <cstdint>
 #include <vector>
 

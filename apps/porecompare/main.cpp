@@ -118,7 +118,7 @@ int main(int argc, char** argv) {
   cli.option_defaults()->always_capture_default();  // --help shows every default
   app::MaskSource src;
   src.addOptions(cli, true);
-  std::string structure, results, snapshot = "last", out, hullClosing = "500um", probe = "100um";
+  std::string structure, results, snapshot = "last", out, hullClosing = "500um", probe = "100um", modelHull = "own";
   int radialBins = 30, axialBins = 60;
   cli.add_option("--structure", structure, "structure.h5 (ct2bpm build): the raw state");
   cli.add_option("--results", results, "results.h5 (bpm-run): a snapshot of the simulated state");
@@ -126,6 +126,10 @@ int main(int argc, char** argv) {
   cli.add_option("--out", out, "output folder (metrics.json)")->required();
   cli.add_option("--hull-closing", hullClosing,
                  "ball diameter that closes the pellet hull, as ct2bpm build's hull.closing_diameter (default 500um)");
+  cli.add_option("--model-hull", modelHull,
+                 "the pellet volume the model's porosity is counted in: 'own' (the model closed like the CT: a "
+                 "shrunk or broken pellet in its own hull) or 'ct' (the CT's hull, as ct2bpm build counts)")
+      ->check(CLI::IsMember({"own", "ct"}));
   cli.add_option("--probe", probe, "bed-material probe of the open porosity, Sect. 2.5.2 (default 100um)");
   cli.add_option("--radial-bins", radialBins, "radial profile bins (default 30)")->check(CLI::Range(1, 100000));
   cli.add_option("--axial-bins", axialBins, "axial profile bins (default 60)")->check(CLI::Range(1, 100000));
@@ -173,17 +177,22 @@ int main(int argc, char** argv) {
     hp.closingDiameter = hullD;
     validate(hp);
     const BitMask hull = Hull::make(ct.solid, hp, nullptr).mask(g, nullptr);
-    const double tHull = since(tk);
     std::size_t overlap = 0;
     for (std::size_t w = 0; w < hull.words.size(); ++w) overlap += std::popcount(hull.words[w] & model.words[w]);
     if (!overlap)
       throw InputError(modelFile + ": its voxelized particles do not overlap the CT's pellet hull; expected the same "
                        "frame (the structure built from this CT)");
+    // The model's own pellet volume (default): its solid closed exactly as the CT's. Dice is taken
+    // where both hulls are (the voxels inside both pellets).
+    const BitMask modelHullMask = modelHull == "own" ? Hull::make(model, hp, nullptr).mask(g, nullptr) : hull;
+    BitMask bothHulls = hull;
+    andInPlace(bothHulls, modelHullMask);
+    const double tHull = since(tk);
     tk = std::chrono::steady_clock::now();
     const BitMask probeCt = closedObject(ct.solid, probeD), probeModel = closedObject(model, probeD);
     const double tProbe = since(tk);
     const PorosityResult pc = porosity(ct.solid, hull, probeCt, radialBins, axialBins);
-    const PorosityResult pm = porosity(model, hull, probeModel, radialBins, axialBins);
+    const PorosityResult pm = porosity(model, modelHullMask, probeModel, radialBins, axialBins);
     // Particles' internal porosity (Eq. 33) as pore volume: phi_i times the particle's sphere volume
     // for the particles whose centre lies in the hull.
     const double h = g.voxel_size, h3 = h * h * h;
@@ -192,11 +201,12 @@ int main(int argc, char** argv) {
       const int i = int(std::lround((m.position[3 * k] - g.origin[0]) / h)),
                 j = int(std::lround((m.position[3 * k + 1] - g.origin[1]) / h)),
                 l = int(std::lround((m.position[3 * k + 2] - g.origin[2]) / h));
-      if (i < 0 || j < 0 || l < 0 || i >= g.dims[0] || j >= g.dims[1] || l >= g.dims[2] || !hull.get(i, j, l)) continue;
+      if (i < 0 || j < 0 || l < 0 || i >= g.dims[0] || j >= g.dims[1] || l >= g.dims[2] || !modelHullMask.get(i, j, l))
+        continue;
       internal += m.porosity[k] * 4.0 / 3.0 * M_PI * m.radius[k] * m.radius[k] * m.radius[k] / h3;
     }
-    const BitMask poreCt = poresIn(ct.solid, hull), poreModel = poresIn(model, hull);
-    const double d = dice(poreCt, poreModel, hull);
+    const BitMask poreCt = poresIn(ct.solid, hull), poreModel = poresIn(model, modelHullMask);
+    const double d = dice(poreCt, poreModel, bothHulls);
     const double tPorosity = since(t0) - tVox;
     const PoreSizes sc = poreSizesOf(poreCt), sm = poreSizesOf(poreModel);
     const double tSizes = since(t0) - tVox - tPorosity;
@@ -214,6 +224,9 @@ int main(int argc, char** argv) {
     j["hull_closing_m"] = hullD;
     j["probe_m"] = probeD;
     j["hull_voxels"] = pc.hullVoxels;
+    j["model_hull"] = modelHull;
+    j["model_hull_voxels"] = pm.hullVoxels;
+    j["dice_voxels"] = bothHulls.countOn();
     j["porosity_ct"] = pc.porosity;
     j["porosity_model"] = pm.porosity;
     j["porosity_model_with_particle_porosity"] =

@@ -96,6 +96,37 @@ TEST(LocalThickness, CylinderAndSphereKeepTheirOwnDiameters) {
       for (int x = 16; x < 25; ++x) ASSERT_NEAR(t[m.geom.index(x, y, z)], 24.0, 1.0);
 }
 
+// The definition itself, by brute force over every on-voxel as a centre (not only the ridge that
+// localThickness paints), on overlapping random balls and slabs clipped by the grid: equal exactly.
+TEST(LocalThickness, MatchesTheDefinitionByBruteForce) {
+  const int nx = 29, ny = 23, nz = 26;
+  BitMask m = grid(nx, ny, nz);
+  std::mt19937 rng(11);
+  for (int b = 0; b < 9; ++b) {
+    const int cx = int(rng() % nx), cy = int(rng() % ny), cz = int(rng() % nz), r = 2 + int(rng() % 8);
+    for (int z = 0; z < nz; ++z)
+      for (int y = 0; y < ny; ++y)
+        for (int x = 0; x < nx; ++x)
+          if ((x - cx) * (x - cx) + (y - cy) * (y - cy) + (z - cz) * (z - cz) <= r * r) m.set(x, y, z);
+  }
+  for (int z = 3; z < 6; ++z)  // a thin slab through everything
+    for (int y = 0; y < ny; ++y)
+      for (int x = 0; x < nx; ++x) m.set(x, y, z);
+  const auto d2 = squaredDistance(m);
+  const auto t = localThickness(m, d2);
+  std::vector<float> ref(t.size(), 0.0f);
+  for (std::size_t c = 0; c < d2.size(); ++c) {
+    if (!d2[c]) continue;
+    const int x = int(c % nx), y = int(c / nx % ny), z = int(c / (std::size_t(nx) * ny));
+    const float dia = float(2.0 * std::sqrt(double(d2[c])));
+    for (std::size_t k = 0; k < d2.size(); ++k) {
+      const int X = int(k % nx), Y = int(k / nx % ny), Z = int(k / (std::size_t(nx) * ny));
+      if ((X - x) * (X - x) + (Y - y) * (Y - y) + (Z - z) * (Z - z) < d2[c]) ref[k] = std::max(ref[k], dia);
+    }
+  }
+  for (std::size_t k = 0; k < t.size(); ++k) ASSERT_EQ(t[k], ref[k]) << k;
+}
+
 TEST(LocalThickness, EmptyAndFullVolumes) {
   BitMask m = grid(8, 8, 8);
   EXPECT_EQ(poreSizes(localThickness(m, squaredDistance(m)), 1e-5).voxels, 0u);

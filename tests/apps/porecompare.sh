@@ -13,10 +13,11 @@ sed -e 's/^end_time = .*/end_time = 2e-5/' "$src/data/scenes/demo-compression.to
 "$bpmrun" -q --scene "$dir/scene.toml" --structure "$dir/s.h5" --out "$dir/r.h5" > /dev/null || { echo "FAIL: bpm-run"; exit 1; }
 "$pc" -q --mask "$dir/mask.vdb" --structure "$dir/s.h5" --out "$dir/a" || { echo "FAIL: porecompare --structure"; fail=1; }
 "$pc" -q --mask "$dir/mask.vdb" --results "$dir/r.h5" --snapshot 0 --out "$dir/b" || { echo "FAIL: porecompare --results"; fail=1; }
+"$pc" -q --mask "$dir/mask.vdb" --structure "$dir/s.h5" --model-hull ct --out "$dir/c" || { echo "FAIL: porecompare --model-hull ct"; fail=1; }
 python3 - "$dir" <<'PY' || fail=1
 import json, sys
 d = sys.argv[1]
-a, b, s = (json.load(open(f)) for f in (f"{d}/a/metrics.json", f"{d}/b/metrics.json", f"{d}/s.json"))
+a, b, c, s = (json.load(open(f)) for f in (f"{d}/a/metrics.json", f"{d}/b/metrics.json", f"{d}/c/metrics.json", f"{d}/s.json"))
 keys = ["porosity_ct", "porosity_model", "porosity_model_with_particle_porosity", "open_porosity_ct",
         "open_porosity_model", "dice_pores"]
 for m in (a, b):
@@ -34,7 +35,14 @@ for m in (a, b):
     assert f["count"] >= 1 and 0 < f["largest_fraction"] <= 1, f
     assert sum(e["particles"] * e["fragments"] for e in f["size_distribution"]) == s["particles"], f
 # The raw structure in ct2bpm's hull: the same count as ct2bpm's own (porosity_in_hull.structure).
-assert abs(a["porosity_model"] - s["porosity_in_hull"]["structure"]) < 1e-9, (a["porosity_model"], s["porosity_in_hull"])
+assert c["model_hull"] == "ct" and c["model_hull_voxels"] == c["hull_voxels"] == c["dice_voxels"], c
+assert abs(c["porosity_model"] - s["porosity_in_hull"]["structure"]) < 1e-9, (c["porosity_model"], s["porosity_in_hull"])
+# In its own hull (the default) the raw structure, packed into the CT's hull, has nearly the same
+# volume (the phantom sample: 7.7 % less, as the outermost spheres stay inside the CT's hull) and
+# fewer pores (the gaps between those spheres and the CT's hull are outside its own hull).
+assert a["model_hull"] == "own" and abs(a["model_hull_voxels"] / a["hull_voxels"] - 1) < 0.1, a["model_hull_voxels"]
+assert a["porosity_model"] < c["porosity_model"], (a["porosity_model"], c["porosity_model"])
+assert a["dice_voxels"] <= min(a["hull_voxels"], a["model_hull_voxels"])
 # Snapshot 0 of a run is the structure (no particle porosity yet): the same numbers.
 for k in keys:
     assert abs(a[k] - b[k]) < 1e-12, (k, a[k], b[k])
