@@ -19,6 +19,8 @@ ModelState readStructureState(const std::string& path) {
   m.porosity.assign(s.radius.size(), 0.0);
   m.pair = s.pair;
   m.bondRadius = s.bondRadius;
+  m.restLength = s.bondLength0;
+  m.active.assign(s.radius.size(), 1);
   m.intact.assign(s.bondRadius.size(), 1);
   m.voxelSize = s.voxelSize;
   return m;
@@ -97,11 +99,30 @@ ModelState readResultsState(const std::string& path, const std::string& snapshot
     m.pair = readAll<std::int64_t>(f, "/topology/bond_pair", H5::PredType::NATIVE_INT64, 0, 2, path);
     const std::size_t nb = m.pair.size() / 2;
     m.bondRadius = readAll<double>(f, s + "/bonds/radius", H5::PredType::NATIVE_DOUBLE, nb, 1, path);
+    if (exists(f, s + "/bonds/rest_length"))  // slimmed files before session 11 do not have it
+      m.restLength = readAll<double>(f, s + "/bonds/rest_length", H5::PredType::NATIVE_DOUBLE, nb, 1, path);
+    m.active.assign(n, 1);
+    if (exists(f, s + "/particles/flags")) {
+      const std::vector<std::uint8_t> fl = readAll<std::uint8_t>(f, s + "/particles/flags", H5::PredType::NATIVE_UINT8, n, 1, path);
+      for (std::size_t k = 0; k < n; ++k) m.active[k] = fl[k] & 1;
+    }
     const std::vector<std::uint8_t> st = readAll<std::uint8_t>(f, s + "/bonds/status", H5::PredType::NATIVE_UINT8, nb, 1, path);
     m.intact.resize(nb);
     for (std::size_t b = 0; b < nb; ++b) m.intact[b] = st[b] == 0;
     for (const std::int64_t p : m.pair)
       if (p < 0 || std::size_t(p) >= n) throw InputError(path + ": /topology/bond_pair names particle " + std::to_string(p) + " of " + std::to_string(n));
+    if (exists(f, s + "/particles/moisture_mass") && exists(f, s + "/particles/biomass_mass") &&
+        exists(f, s + "/particles/char_mass")) {
+      m.speciesMass.assign(n, 0.0);
+      for (const char* k : {"moisture_mass", "biomass_mass", "char_mass"}) {
+        const std::vector<double> v = readAll<double>(f, s + "/particles/" + k, H5::PredType::NATIVE_DOUBLE, n, 1, path);
+        for (std::size_t i = 0; i < n; ++i) m.speciesMass[i] += v[i];
+      }
+    }
+    if (f.attrExists("scene")) {
+      H5::Attribute a = f.openAttribute("scene");
+      a.read(a.getStrType(), m.scene);
+    }
     H5::Group sg = f.openGroup(s);
     if (sg.attrExists("time")) sg.openAttribute("time").read(H5::PredType::NATIVE_DOUBLE, &m.time);
     return m;

@@ -15,8 +15,12 @@ struct ModelState {
   std::vector<double> porosity;        // N (zeros without the field)
   std::vector<std::int64_t> pair;      // M x 2
   std::vector<double> bondRadius;      // M, m
+  std::vector<double> restLength;      // M, m: the bond's (shrunk) rest length (empty if not stored)
+  std::vector<std::uint8_t> active;    // N: 0 once the run removed the particle
   std::vector<std::uint8_t> intact;    // M
-  std::vector<double> mass;            // N, kg (empty for a structure)
+  std::vector<double> mass;            // N, kg (empty for a structure): the mechanics' (mass-scaled) mass
+  std::vector<double> speciesMass;     // N, kg: moisture + biomass + char of a coupled run (empty if not stored)
+  std::string scene;                   // the results file's resolved scene (TOML; "" for a structure)
   double time = 0;                     // s (snapshot time; 0 for a structure)
   std::string snapshot;                // "000012" or "" for a structure
   double voxelSize = 0;                // m, the structure's voxel size (0 if not recorded)

@@ -16,10 +16,11 @@ import sys
 import h5py
 import numpy as np
 
-PARTICLE_DOUBLE = {"position"}
+PARTICLE_DOUBLE = {"position", "flags"}  # flags (u8) and rest lengths: what bpm-run's hand-over
+# (--structure results.h5:last) reads besides positions and radii
 PARTICLE_FLOAT = {"radius", "porosity", "mass", "temperature", "char_fraction", "char_onset_time",
                   "fragment", "external_area"}
-BOND_FIELDS = {"radius": np.float32, "status": np.uint8, "broken": np.uint8}
+BOND_FIELDS = {"radius": np.float32, "status": np.uint8, "broken": np.uint8, "rest_length": np.float64}
 
 
 def put(dst, name, data, dtype=None):

@@ -49,7 +49,8 @@ if(TARGET pbpm_structure_io AND tomlplusplus_FOUND)
   add_library(pbpm_solver_io STATIC io/scene_toml.cpp io/scene_toml_write.cpp io/results_h5.cpp io/history_table.cpp io/results_sidecars.cpp
               io/scene_toml_conversion.cpp
               io/results_checkpoint.cpp io/run.cpp io/run_thermal.cpp io/coupled.cpp)
-  target_link_libraries(pbpm_solver_io PUBLIC pbpm_solver pbpm_structure_io PRIVATE tomlplusplus::tomlplusplus pbpm_fragments)
+  target_link_libraries(pbpm_solver_io PUBLIC pbpm_solver pbpm_structure_io PRIVATE tomlplusplus::tomlplusplus pbpm_fragments
+                        pbpm_model_state)
 else()
   message(STATUS "PelletBPM: toml++ not found, building without pbpm_solver_io and bpm-run")
 endif()

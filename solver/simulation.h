@@ -59,6 +59,7 @@ public:
   Simulation& operator=(const Simulation&) = delete;
 
   const Scene& scene() const { return scene_; }
+  const ModelTables<T>& tables() const { return tables_; }
   const TimestepEstimate& timestepEstimate() const { return estimate_; }
   double dt() const { return scene_.timestep.dt; }
   double time() const { return state_.time; }

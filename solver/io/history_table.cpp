@@ -49,6 +49,10 @@ HistoryTable makeHistoryTable(std::size_t walls) {
   h.add("largest_fragment_fraction", "1", false);
   for (std::size_t w = 0; w < walls; ++w)
     for (const char* a : {"x", "y", "z"}) h.add("wall" + std::to_string(w) + "_force_" + a, "N", false);
+  for (std::size_t w = 0; w < walls; ++w) h.add("wall" + std::to_string(w) + "_displacement", "m", false);
+  h.add("contact_particle_fraction", "1", false);
+  h.add("broken_bonds_per_contact_particle", "1", false);
+  h.add("broken_bonds_per_other_particle", "1", false);
   return h;
 }
 

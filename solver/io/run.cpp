@@ -1,6 +1,7 @@
 #include "solver/io/run.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +17,8 @@
 #include "common/progress.h"
 #include "common/sha256.h"
 #include "analysis/fragments.h"
+#include "analysis/model_state.h"
+#include "solver/contact_forces.h"
 #include "solver/io/coupled.h"
 #include "solver/io/results_h5.h"
 #include "solver/io/run_thermal.h"
@@ -70,8 +73,39 @@ Fragments fragmentsOf(const Simulation<T>& sim, CoupledTransport<T>* coupled) {
       [&](std::size_t k) { return p.active(k); }, mass.data());
 }
 
+// The contact statistics of Sect. 3.4 (host state current): the fraction of active particles whose
+// particle-particle contact forces sum to at least `significant` N, and the mean number of broken
+// bonds of those particles and of the others (NaN for an empty group).
 template <class T>
-void record(HistoryTable& h, Simulation<T>& sim, bool elastic, CoupledTransport<T>* coupled) {
+std::array<double, 3> contactStats(const Simulation<T>& sim, double significant) {
+  const State<T>& s = sim.state();
+  const ParticleArrays<T>& p = s.particles;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::uint32_t> broken(p.size(), 0);
+  for (std::size_t b = 0; b < s.bonds.size(); ++b)
+    if (s.bonds.status[b] != kBondIntact) ++broken[s.bonds.pair[b].i], ++broken[s.bonds.pair[b].j];
+  const std::vector<double> f = sim.scene().contacts.enabled ? particleContactForces(s, sim.tables()) : std::vector<double>(p.size(), 0.0);
+  double n[2] = {0, 0}, sum[2] = {0, 0};
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    if (!p.active(k)) continue;
+    const int g = f[k] >= significant ? 0 : 1;
+    n[g] += 1, sum[g] += broken[k];
+  }
+  return {n[0] + n[1] > 0 ? n[0] / (n[0] + n[1]) : nan, n[0] > 0 ? sum[0] / n[0] : nan, n[1] > 0 ? sum[1] / n[1] : nan};
+}
+
+// The threshold of contactStats: output.significant_contact_force, or 1 % of the mean bond's
+// normal breaking force sigma_b pi R_b^2 of the scene.
+inline double significantContactForce(const RunConfig& cfg) {
+  if (cfg.output.significantContactForce > 0) return cfg.output.significantContactForce;
+  const Scene& sc = cfg.scene;
+  double sum = 0;
+  for (const BondSpec& b : sc.bonds) sum += sc.bondMaterials[b.material].normalStrength * 3.14159265358979323846 * b.radius * b.radius;
+  return sc.bonds.empty() ? 0.0 : 0.01 * sum / double(sc.bonds.size());
+}
+
+template <class T>
+void record(HistoryTable& h, Simulation<T>& sim, bool elastic, CoupledTransport<T>* coupled, double significant) {
   sim.syncToHost();
   const StepStats& st = sim.lastStep();
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -98,6 +132,14 @@ void record(HistoryTable& h, Simulation<T>& sim, bool elastic, CoupledTransport<
   const Fragments fr = fragmentsOf(sim, coupled);
   row.insert(row.end(), {double(fr.count()), fr.largestFraction()});
   for (const Vec3d& f : sim.wallForces()) row.insert(row.end(), {f.x, f.y, f.z});
+  for (std::size_t w = 0; w < sim.state().walls.size(); ++w) {  // along the wall's own normal since t = 0
+    const WallPlane<T>& plane = sim.state().walls.plane[w];
+    const Vec3d now{double(plane.point.x), double(plane.point.y), double(plane.point.z)};
+    const Vec3d n{double(plane.normal.x), double(plane.normal.y), double(plane.normal.z)};
+    row.push_back(dot(now - sim.scene().walls[w].point, n));
+  }
+  const std::array<double, 3> cs = contactStats(sim, significant);
+  row.insert(row.end(), cs.begin(), cs.end());
   if (coupled) coupled->appendRow(row);
   if (row.size() != h.columns.size()) throw std::logic_error("history row has the wrong number of columns");
   for (std::size_t c = 0; c < row.size(); ++c) h.columns[c].push_back(row[c]);
@@ -212,12 +254,15 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   }
   CoupledTransport<T>* const ct = coupled ? &*coupled : nullptr;
   std::vector<double> fragmentField;  // the snapshot's per-particle fragment id (-1: removed)
+  std::vector<double> contactField;   // and its particle-particle contact force sum (N)
   const auto fields = [&] {
     std::vector<FieldRef> f = ct ? ct->snapshotFields() : std::vector<FieldRef>{};
     const Fragments fr = fragmentsOf(sim, ct);
     fragmentField.resize(fr.id.size());
     for (std::size_t k = 0; k < fr.id.size(); ++k) fragmentField[k] = fr.id[k] == kNoFragment ? -1.0 : double(fr.id[k]);
     f.push_back({"fragment", "1", &fragmentField});
+    contactField = particleContactForces(sim.state(), sim.tables());
+    f.push_back({"contact_force", "N", &contactField});
     return f;
   };
   const auto transportState = [&]() -> const TransportState* { return ct ? ct->state() : nullptr; };
@@ -249,6 +294,7 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   State<double> buffer;  // float runs: the state in double for the writer
   writer.emplace(h5.tmp().string(), info, inDouble(sim.state(), buffer));
   const bool elastic = cfg.output.elasticEnergy;
+  const double fSignificant = significantContactForce(cfg);
   const OutputSettings& out = cfg.output;
   if (cp) {
     continueOutputs(out, sim.dt(), sim.stepCount(), sim.time(), history, *writer, opt.restart,
@@ -258,7 +304,7 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
                       return n;
                     }());
   } else {
-    record(history, sim, elastic, ct);
+    record(history, sim, elastic, ct, fSignificant);
     writer->snapshot(inDouble(sim.state(), buffer), fields());
   }
 
@@ -292,7 +338,7 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
     const std::uint64_t step = sim.stepCount();
     const double t = sim.time();
     if (!reason.empty() || due(out.historyEverySteps, out.historyEveryTime, step, t, tPrev))
-      record(history, sim, elastic, ct);
+      record(history, sim, elastic, ct, fSignificant);
     if (!reason.empty() || due(out.snapshotEverySteps, out.snapshotEveryTime, step, t, tPrev)) {
       sim.syncToHost();
       writer->snapshot(inDouble(sim.state(), buffer), fields());
@@ -401,11 +447,52 @@ RunSummary runScene(const RunOptions& opt) {
     if (f.empty())
       throw InputError(cfg.sceneFile + ": [structure] needs a structure file: give --structure or structure.file");
     std::error_code ec;
-    if (!fs::is_regular_file(f, ec)) throw InputError("structure file '" + f + "' does not exist (--structure / structure.file)");
+    // "results.h5:last" / "results.h5:12": a snapshot of a bpm-run results file (a devolatilized
+    // pellet handed to a compression scene).
+    std::string file = f, snap;
+    if (const auto colon = f.rfind(':'); colon != std::string::npos && !fs::is_regular_file(f, ec)) {
+      const std::string tail = f.substr(colon + 1);
+      if (tail == "last" || (!tail.empty() && tail.find_first_not_of("0123456789") == std::string::npos))
+        file = f.substr(0, colon), snap = tail;
+    }
+    if (!fs::is_regular_file(file, ec))
+      throw InputError("structure file '" + file + "' does not exist (--structure / structure.file" +
+                       (snap.empty() ? std::string(")") : std::string("; ':" + snap + "' names its snapshot)")));
     if (!cfg.scene.particles.empty())
       throw InputError(cfg.sceneFile + ": --structure '" + f +
                        "' given, but the scene has its own [[particle]]/[[block]] particles; expected one source");
-    applyStructure(cfg, readStructure(f), sha256File(f));
+    if (snap.empty()) {
+      applyStructure(cfg, readStructure(file), sha256File(file));
+    } else {
+      const ModelState m = readResultsState(file, snap);
+      if (m.restLength.empty() && cfg.structure.restLength != "distance")
+        throw InputError(file + ": snapshot " + m.snapshot + " has no bonds/rest_length; expected a full results "
+                         "file, or structure.rest_length = \"distance\" (the bonds start force-free)");
+      // Physical masses: the transport's species of a coupled run, else the mechanics' masses
+      // without the mass scaling the run used (its stored scene says which).
+      const double massScaling =
+          m.scene.empty() ? 1.0 : parseSceneText(m.scene, file + " (its stored scene)").scene.timestep.massScaling;
+      Structure s;
+      std::vector<double> mass;
+      std::vector<std::int64_t> renumber(m.radius.size(), -1);
+      for (std::size_t k = 0; k < m.radius.size(); ++k) {
+        if (!m.active[k]) continue;  // removed by the run
+        renumber[k] = std::int64_t(s.radius.size());
+        s.position.insert(s.position.end(), {m.position[3 * k], m.position[3 * k + 1], m.position[3 * k + 2]});
+        s.radius.push_back(m.radius[k]);
+        if (!m.speciesMass.empty()) mass.push_back(m.speciesMass[k]);
+        else if (!m.mass.empty()) mass.push_back(m.mass[k] / massScaling);
+      }
+      for (std::size_t b = 0; b < m.intact.size(); ++b) {
+        const std::int64_t i = renumber[m.pair[2 * b]], j = renumber[m.pair[2 * b + 1]];
+        if (!m.intact[b] || i < 0 || j < 0) continue;  // broken bonds stay broken: not carried over
+        s.pair.insert(s.pair.end(), {i, j});
+        s.bondRadius.push_back(m.bondRadius[b]);
+        s.bondLength0.push_back(m.restLength.empty() ? 0.0 : m.restLength[b]);
+      }
+      s.voxelSize = m.voxelSize;
+      applyStructure(cfg, s, sha256File(file), mass);
+    }
   }
   resolveScene(cfg);
   if (cp && !opt.scene.empty()) {

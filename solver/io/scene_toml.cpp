@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "analysis/fragments.h"
 #include "common/error.h"
 #include "common/memory.h"
 #include "solver/params.h"
@@ -189,7 +190,8 @@ void readWalls(Reader& top, RunConfig& c) {
     w.normal = *normal;
     w.velocity = r.vec3("velocity", {});
     w.material = materialRef(r, "material", c.scene.particleMaterials, "particle_material");
-    r.finish({"name", "point", "normal", "velocity", "material"});
+    if (r.boolean("touch", false)) c.touchingWalls.push_back(i);
+    r.finish({"name", "point", "normal", "velocity", "material", "touch"});
     c.scene.walls.push_back(w);
   }
 }
@@ -289,7 +291,13 @@ void readParticles(Reader& top, RunConfig& c) {
     c.structure.material = materialRef(r, "material", s.particleMaterials, "particle_material");
     c.structure.bondMaterial = materialRef(r, "bond_material", s.bondMaterials, "bond_material");
     c.structure.bulkDensity = r.number("bulk_density", 0.0, kNonNegative);
-    r.finish({"file", "sha256", "material", "bond_material", "bulk_density"});
+    c.structure.sliceLength = r.number("slice_length", 0.0, kNonNegative);
+    c.structure.restLength = r.string("rest_length", "structure");
+    c.structure.minFragmentFraction = r.number("min_fragment_fraction", 0.0, Range{0, 1, true, true});
+    if (c.structure.restLength != "structure" && c.structure.restLength != "distance")
+      r.fail("rest_length", *r.get("rest_length"), "'structure' (the file's rest lengths) or 'distance' (force-free start)");
+    r.finish({"file", "sha256", "material", "bond_material", "bulk_density", "slice_length", "rest_length",
+              "min_fragment_fraction"});
     if (!s.particles.empty())
       r.failText("file", "a scene takes its particles from [[particle]]/[[block]] or from a structure, not both");
   }
@@ -319,8 +327,9 @@ void readOutput(Reader& top, RunConfig& c) {
     o.checkpointEverySteps = r.count("checkpoint_every_steps", 0, 0);
     o.checkpointEveryWallSeconds = r.number("checkpoint_every_wall_seconds", o.checkpointEveryWallSeconds, kNonNegative);
     o.elasticEnergy = r.boolean("elastic_energy", o.elasticEnergy);
+    o.significantContactForce = r.number("significant_contact_force", 0.0, kNonNegative);
     r.finish({"history_every_steps", "history_every_time", "snapshot_every_steps", "snapshot_every_time",
-              "checkpoint_every_steps", "checkpoint_every_wall_seconds", "elastic_energy"});
+              "checkpoint_every_steps", "checkpoint_every_wall_seconds", "elastic_energy", "significant_contact_force"});
   }
   if (const toml::table* t = top.table("stop")) {
     Reader r(*t, "stop", top.where());
@@ -401,42 +410,86 @@ RunConfig parseSceneFile(const std::string& path) {
   return parseSceneText(ss.str(), path);
 }
 
-void applyStructure(RunConfig& c, const Structure& s, const std::string& sha256) {
+void applyStructure(RunConfig& c, const Structure& full, const std::string& sha256, const std::vector<double>& mass) {
   const std::string where = c.sceneFile + ": structure '" + c.structure.file + "'";
   if (!c.structure.sha256.empty() && c.structure.sha256 != sha256)
     throw InputError(where + " has SHA-256 " + sha256 + "; expected structure.sha256 = " + c.structure.sha256 +
                      " (the scene names another file's contents)");
   c.structure.sha256 = sha256;
+  if (!mass.empty() && mass.size() != full.particleCount())
+    throw std::logic_error("applyStructure: one mass per structure particle expected");
+  // The slice: particles within slice_length / 2 of the mean z, the bonds between them.
+  std::vector<std::size_t> keep;
+  {
+    double zc = 0;
+    for (std::size_t k = 0; k < full.particleCount(); ++k) zc += full.position[3 * k + 2];
+    zc /= double(std::max<std::size_t>(1, full.particleCount()));
+    for (std::size_t k = 0; k < full.particleCount(); ++k)
+      if (!(c.structure.sliceLength > 0) || std::fabs(full.position[3 * k + 2] - zc) <= 0.5 * c.structure.sliceLength)
+        keep.push_back(k);
+    if (keep.empty())
+      throw InputError(where + ": no particle within structure.slice_length = " + std::to_string(c.structure.sliceLength) +
+                       " m of its mean z; expected a slice length of at least a particle diameter");
+  }
+  std::vector<std::int64_t> renumber(full.particleCount(), -1);
+  for (std::size_t k = 0; k < keep.size(); ++k) renumber[keep[k]] = std::int64_t(k);
+  if (c.structure.minFragmentFraction > 0) {  // the fragments of the slice's own bonds
+    struct Pair {
+      std::uint32_t i, j;
+    };
+    std::vector<Pair> pairs;
+    for (std::size_t b = 0; b < full.bondCount(); ++b) {
+      const std::int64_t i = renumber[full.pair[2 * b]], j = renumber[full.pair[2 * b + 1]];
+      if (i >= 0 && j >= 0) pairs.push_back({std::uint32_t(i), std::uint32_t(j)});
+    }
+    const Fragments fr = findFragments(
+        keep.size(), pairs, [](std::size_t) { return true; }, [](std::size_t) { return true; });
+    std::vector<std::size_t> kept;
+    for (std::size_t k = 0; k < keep.size(); ++k)
+      if (double(fr.size[fr.id[k]]) >= c.structure.minFragmentFraction * double(keep.size())) kept.push_back(keep[k]);
+    if (kept.empty())
+      throw InputError(where + ": no fragment holds structure.min_fragment_fraction = " +
+                       std::to_string(c.structure.minFragmentFraction) + " of the particles; expected a smaller fraction");
+    keep = std::move(kept);
+    std::fill(renumber.begin(), renumber.end(), -1);
+    for (std::size_t k = 0; k < keep.size(); ++k) renumber[keep[k]] = std::int64_t(k);
+  }
   const std::size_t first = c.scene.particles.size();
-  for (std::size_t k = 0; k < s.particleCount(); ++k) {
+  for (const std::size_t k : keep) {
     ParticleSpec p;
-    p.position = {s.position[3 * k], s.position[3 * k + 1], s.position[3 * k + 2]};
-    p.radius = s.radius[k];
+    p.position = {full.position[3 * k], full.position[3 * k + 1], full.position[3 * k + 2]};
+    p.radius = full.radius[k];
     p.material = c.structure.material;
-    if (!s.externalArea.empty()) p.externalArea = s.externalArea[k];
+    if (!mass.empty()) p.mass = mass[k];
+    if (!full.externalArea.empty()) p.externalArea = full.externalArea[k];
     c.scene.particles.push_back(p);
   }
   if (c.structure.bulkDensity > 0) {
-    const auto it = s.attributes.find("result.hull_volume");
+    const auto it = full.attributes.find("result.hull_volume");
     double hull = 0;
-    if (it != s.attributes.end()) hull = std::strtod(it->second.c_str(), nullptr);
+    if (it != full.attributes.end()) hull = std::strtod(it->second.c_str(), nullptr);
     if (!(hull > 0) || !std::isfinite(hull))
       throw InputError(where + " has no attribute result.hull_volume (m^3; written by ct2bpm build since session 8); "
                        "structure.bulk_density needs it: remove bulk_density or rebuild the structure");
+    if (c.structure.sliceLength > 0)
+      throw InputError(where + ": structure.bulk_density refers to the whole structure's hull; expected no "
+                       "structure.slice_length with it");
     double volume = 0;
-    for (double r : s.radius) volume += 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
+    for (double r : full.radius) volume += 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
     const double rho = c.structure.bulkDensity * hull / volume;
     for (std::size_t k = first; k < c.scene.particles.size(); ++k) {
       const double r = c.scene.particles[k].radius;
       c.scene.particles[k].mass = rho * 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
     }
   }
-  for (std::size_t k = 0; k < s.bondCount(); ++k) {
+  for (std::size_t k = 0; k < full.bondCount(); ++k) {
+    const std::int64_t i = renumber[full.pair[2 * k]], j = renumber[full.pair[2 * k + 1]];
+    if (i < 0 || j < 0) continue;
     BondSpec b;
-    b.i = static_cast<std::uint32_t>(first + s.pair[2 * k]);
-    b.j = static_cast<std::uint32_t>(first + s.pair[2 * k + 1]);
-    b.radius = s.bondRadius[k];
-    b.restLength = s.bondLength0[k];
+    b.i = static_cast<std::uint32_t>(first + i);
+    b.j = static_cast<std::uint32_t>(first + j);
+    b.radius = full.bondRadius[k];
+    b.restLength = c.structure.restLength == "distance" ? 0.0 : full.bondLength0[k];  // 0: the centre distance
     b.material = c.structure.bondMaterial;
     c.scene.bonds.push_back(b);
   }
@@ -447,6 +500,19 @@ void resolveScene(RunConfig& c) {
   if (c.scene.particles.empty())
     throw InputError(c.sceneFile + ": the scene has no particles; expected [[particle]], [[block]] or a structure "
                      "([structure] or --structure)");
+  // wall.touch: the plane moved along its normal until the nearest particle just touches it (a
+  // platen set onto a pellet whose size the scene does not know, e.g. after shrinkage). Written
+  // out moved (and without touch) by resolvedSceneToml, so a restart places it the same.
+  for (const std::size_t w : c.touchingWalls) {
+    WallSpec& wall = c.scene.walls[w];
+    const double len = norm(wall.normal);
+    if (!(len > 0) || !std::isfinite(len)) continue;  // validateScene names the bad normal
+    const Vec3d n = wall.normal / len;
+    double gap = std::numeric_limits<double>::infinity();
+    for (const ParticleSpec& p : c.scene.particles) gap = std::min(gap, dot(p.position - wall.point, n) - p.radius);
+    wall.point = wall.point + n * gap;
+  }
+  c.touchingWalls.clear();
   if (c.dtFractionOfCritical) {
     const State<double> st = makeState<double>(c.scene);
     const TimestepEstimate e = estimateTimestep(st, makeModelTables<double>(c.scene), c.scene);

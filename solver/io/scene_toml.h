@@ -27,6 +27,10 @@ struct OutputSettings {
   std::uint64_t checkpointEverySteps = 0;
   double checkpointEveryWallSeconds = 600;  // s of wall time; 0: off (the final one is always written)
   bool elasticEnergy = true;            // bond_energy / contact_energy columns (one extra pass)
+  // N: a particle whose particle-particle contact forces sum to at least this counts as one with a
+  // significant interaction force (history contact_particle_fraction, Sect. 3.4); 0: 1 % of the
+  // mean bond's normal breaking force sigma_b pi R_b^2 at the start.
+  double significantContactForce = 0;
 };
 
 // The run stops at the first criterion met (checked after every step).
@@ -56,6 +60,17 @@ struct StructureSource {
   // > 0: each particle's mass = rho_p V_p with rho_p chosen so that the particles' total mass is
   // this x the structure's hull volume (DESIGN.md: the model's mass equals the pellet's), kg/m^3.
   double bulkDensity = 0;
+  // > 0: keep only the particles whose centre lies within this length along z, centred on the
+  // particles' mean z (a slice of a pellet, e.g. the 1 mm of the paper's compression test), m.
+  double sliceLength = 0;
+  // > 0: of those, keep only the fragments (components of the bond graph, analysis/fragments.h)
+  // that hold at least this fraction of the particles: a devolatilized pellet's loose particles
+  // and pieces that flew off are left out of the specimen.
+  double minFragmentFraction = 0;
+  // Rest lengths of the bonds: "structure" (the file's: length0 of a structure, the shrunk rest
+  // length of a results snapshot, so its residual strain is kept) or "distance" (the current centre
+  // distance: the state starts force-free).
+  std::string restLength = "structure";
 };
 
 struct RunConfig {
@@ -67,6 +82,7 @@ struct RunConfig {
   StructureSource structure;
   std::vector<InitialVelocity> initialVelocities;  // applied to structure particles when loaded
   std::optional<double> dtFractionOfCritical;      // dt = this x the critical estimate
+  std::vector<std::size_t> touchingWalls;          // walls moved along their normal to touch the particles
 };
 
 // Parses a scene file / text. `where` names the source in messages. Inline particles ([[particle]],
@@ -75,8 +91,12 @@ RunConfig parseSceneFile(const std::string& path);
 RunConfig parseSceneText(const std::string& text, const std::string& where);
 
 // Adds the structure's particles (scene materials, initial velocities) and bonds (rest length =
-// length0). Checks the SHA-256 if the scene gives one; sets structure.sha256 otherwise.
-void applyStructure(RunConfig& cfg, const Structure& s, const std::string& sha256);
+// length0, or the centre distance with structure.rest_length = "distance"), after the slice of
+// structure.slice_length. mass (per structure particle, may be empty) replaces the material
+// density's masses unless structure.bulk_density is set. Checks the SHA-256 if the scene gives one;
+// sets structure.sha256 otherwise.
+void applyStructure(RunConfig& cfg, const Structure& s, const std::string& sha256,
+                    const std::vector<double>& mass = {});
 
 // Final checks and derived values: dt from dtFractionOfCritical, validateScene() (its messages
 // re-worded to name the scene file). Does not check dt against the critical step (Simulation does).

@@ -110,7 +110,8 @@ std::string resolvedSceneToml(const RunConfig& c) {
     << "\nsnapshot_every_time = " << num(out.snapshotEveryTime)
     << "\ncheckpoint_every_steps = " << out.checkpointEverySteps
     << "\ncheckpoint_every_wall_seconds = " << num(out.checkpointEveryWallSeconds)
-    << "\nelastic_energy = " << boolText(out.elasticEnergy) << "\n";
+    << "\nelastic_energy = " << boolText(out.elasticEnergy)
+    << "\nsignificant_contact_force = " << num(out.significantContactForce) << "\n";
   for (const ParticleMaterial& m : s.particleMaterials)
     o << "\n[[particle_material]]\nname = " << quote(m.name) << "\ndensity = " << num(m.density)
       << "\nyoungs_modulus = " << num(m.youngsModulus) << "\npoisson_ratio = " << num(m.poissonRatio) << "\n";
@@ -134,7 +135,9 @@ std::string resolvedSceneToml(const RunConfig& c) {
   if (c.structure.used) {
     o << "\n[structure]\nfile = " << quote(c.structure.file) << "\nsha256 = " << quote(c.structure.sha256)
       << "\nmaterial = " << c.structure.material << "\nbond_material = " << c.structure.bondMaterial
-      << "\nbulk_density = " << num(c.structure.bulkDensity) << "\n";
+      << "\nbulk_density = " << num(c.structure.bulkDensity) << "\nslice_length = " << num(c.structure.sliceLength)
+      << "\nrest_length = " << quote(c.structure.restLength)
+      << "\nmin_fragment_fraction = " << num(c.structure.minFragmentFraction) << "\n";
     for (const InitialVelocity& v : c.initialVelocities) {
       o << "\n[[initial_velocity]]\n";
       if (v.lo) o << "lo = " << vec(*v.lo) << "\nhi = " << vec(*v.hi) << "\n";
