@@ -84,5 +84,6 @@ endif()
 
 # analysis/: fragments (header-only)
 pbpm_test(test_fragments analysis DEPS pbpm_fragments)
+pbpm_test(test_compression analysis DEPS pbpm_fragments)
 pbpm_test(test_distance analysis DEPS pbpm_analysis)
 pbpm_test(test_porosity analysis DEPS pbpm_analysis)

@@ -10,9 +10,11 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <tuple>
 
+#include "analysis/compression.h"
 #include "analysis/distance.h"
 #include "analysis/fragments.h"
 #include "analysis/model_state.h"
@@ -120,6 +122,7 @@ int main(int argc, char** argv) {
   src.addOptions(cli, true);
   std::string structure, results, snapshot = "last", out, hullClosing = "500um", probe = "100um", modelHull = "own";
   int radialBins = 30, axialBins = 60;
+  std::string rawDiameter;
   cli.add_option("--structure", structure, "structure.h5 (ct2bpm build): the raw state");
   cli.add_option("--results", results, "results.h5 (bpm-run): a snapshot of the simulated state");
   cli.add_option("--snapshot", snapshot, "with --results: 'last' or the snapshot number (default last)");
@@ -131,6 +134,9 @@ int main(int argc, char** argv) {
                  "shrunk or broken pellet in its own hull) or 'ct' (the CT's hull, as ct2bpm build counts)")
       ->check(CLI::IsMember({"own", "ct"}));
   cli.add_option("--probe", probe, "bed-material probe of the open porosity, Sect. 2.5.2 (default 100um)");
+  cli.add_option("--raw-diameter", rawDiameter,
+                 "compression runs: the raw pellet diameter that strain is measured against (default: the CT hull's "
+                 "extent along x, the platens' axis)");
   cli.add_option("--radial-bins", radialBins, "radial profile bins (default 30)")->check(CLI::Range(1, 100000));
   cli.add_option("--axial-bins", axialBins, "axial profile bins (default 60)")->check(CLI::Range(1, 100000));
   cli.add_flag("-q,--quiet", app::gGlobal.quiet, "no progress output, no JSON on stdout");
@@ -150,7 +156,8 @@ int main(int argc, char** argv) {
     if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
       throw InputError("--out '" + out + "': exists and is not a folder");
     std::filesystem::create_directories(dir);
-    requireWritableParent(dir / "metrics.json", "--out");
+    for (const char* f : {"metrics.json", "report.html", "force_displacement.csv"})
+      requireWritableParent(dir / f, "--out");
 
     // The CT side.
     app::MaskSource::Result ct = src.load();
@@ -263,6 +270,75 @@ int main(int argc, char** argv) {
     for (const auto& [n, c] : bySize) hist.push_back(Json{{"particles", n}, {"fragments", c}});
     fj["size_distribution"] = hist;
     j["fragments"] = fj;
+    // A compression run (two platens, docs/compression.md): force against strain and its numbers.
+    std::optional<CompressionCurve> comp;
+    if (!results.empty()) {
+      std::vector<std::string> names = {"wall0_displacement", "wall1_displacement", "broken_bonds",
+                                        "contact_particle_fraction", "broken_bonds_per_contact_particle",
+                                        "broken_bonds_per_other_particle"};
+      for (const char* w : {"wall0", "wall1"})
+        for (const char* a : {"_force_x", "_force_y", "_force_z"}) names.push_back(std::string(w) + a);
+      const auto hv = readHistory(results, names);
+      std::map<std::string, std::vector<double>> H(hv.begin(), hv.end());
+      if (H.count("wall1_displacement") && !H["wall1_displacement"].empty() &&
+          std::fabs(H["wall0_displacement"].back()) + std::fabs(H["wall1_displacement"].back()) > 0) {
+        double D = 0;
+        if (!rawDiameter.empty()) {
+          D = parseLength(rawDiameter, "--raw-diameter");
+          if (!(D > 0)) throw InputError("--raw-diameter: expected a positive length");
+        } else {  // the CT hull's extent along x
+          int lo = g.dims[0], hi = -1;
+          for (int z = 0; z < g.dims[2]; ++z)
+            for (int y = 0; y < g.dims[1]; ++y)
+              for (int x = 0; x < g.dims[0]; ++x)
+                if (hull.get(x, y, z)) lo = std::min(lo, x), hi = std::max(hi, x);
+          D = hi >= lo ? (hi - lo + 1) * h : 0.0;
+        }
+        CompressionHistory ch;
+        ch.displacementA = H["wall0_displacement"];
+        ch.displacementB = H["wall1_displacement"];
+        for (const auto& [w, out] : {std::pair{"wall0", &ch.forceA}, std::pair{"wall1", &ch.forceB}}) {
+          const auto& fx = H[std::string(w) + "_force_x"];
+          const auto& fy = H[std::string(w) + "_force_y"];
+          const auto& fz = H[std::string(w) + "_force_z"];
+          for (std::size_t k = 0; k < fx.size() && k < fy.size() && k < fz.size(); ++k)
+            out->push_back(std::sqrt(fx[k] * fx[k] + fy[k] * fy[k] + fz[k] * fz[k]));
+        }
+        ch.brokenBonds = H["broken_bonds"];
+        ch.contactFraction = H["contact_particle_fraction"];
+        ch.brokenPerContactParticle = H["broken_bonds_per_contact_particle"];
+        ch.brokenPerOtherParticle = H["broken_bonds_per_other_particle"];
+        comp = compressionCurve(ch, double(m.intact.size()), D);
+        const CompressionCurve& c = *comp;
+        Json cj;
+        cj["raw_diameter_m"] = D;
+        cj["bonds"] = m.intact.size();
+        cj["peak_force_N"] = c.peakForce;
+        cj["peak_strain"] = c.peakStrain;
+        cj["final_strain"] = c.finalStrain;
+        cj["final_broken_fraction"] = c.finalBrokenFraction;
+        cj["broken_fraction_per_percent_strain"] = c.brokenPerPercent;
+        cj["mean_broken_fraction_per_percent_strain"] = c.meanBrokenPerPercent;
+        cj["contact_particle_fraction_start"] = c.contactFraction.empty() ? 0.0 : c.contactFraction.front();
+        cj["contact_particle_fraction_end"] = c.contactFraction.empty() ? 0.0 : c.contactFraction.back();
+        cj["broken_bonds_ratio_contact_to_other"] = c.brokenRatioContactToOther;
+        cj["csv"] = "force_displacement.csv";
+        j["compression"] = cj;
+        AtomicOutput csv(dir / "force_displacement.csv");
+        {
+          std::ofstream f(csv.tmp());
+          f << "strain,platen_displacement_m,force_N,broken_fraction,contact_particle_fraction\n";
+          char line[200];
+          for (std::size_t k = 0; k < c.strain.size(); ++k) {
+            std::snprintf(line, sizeof line, "%.9g,%.9g,%.9g,%.9g,%.9g\n", c.strain[k], c.strain[k] * D, c.force[k],
+                          c.brokenFraction[k], c.contactFraction[k]);
+            f << line;
+          }
+          if (!f) throw InputError((dir / "force_displacement.csv").string() + ": could not write");
+        }
+        csv.commit();
+      }
+    }
     app::emitReport(j, (dir / "metrics.json").string());
 
     // report.html: one self-contained file (inline SVG plots, embedded PNG slices).
@@ -340,6 +416,21 @@ int main(int argc, char** argv) {
           html << report::svgPlot({{"platen force", "#9467bd", t, H["wall1_force_x"]}}, "force on wall 1 (x)", "t [s]",
                                   "F [N]");
       }
+    }
+    if (comp) {
+      const CompressionCurve& c = *comp;
+      html << "<h2>Radial compression</h2><p>Strain = the platens' summed displacement / raw diameter ("
+           << j["compression"]["raw_diameter_m"].get<double>() * 1e3 << " mm). Peak force " << c.peakForce << " N at "
+           << 100 * c.peakStrain << " % strain; " << 100 * c.finalBrokenFraction << " % of the bonds broken at "
+           << 100 * c.finalStrain << " % strain, " << 100 * c.meanBrokenPerPercent
+           << " % per 1 % strain on average; broken bonds per particle with a significant contact force / per other "
+              "particle at the end: "
+           << c.brokenRatioContactToOther << ". Data: force_displacement.csv.</p>\n";
+      html << report::svgPlot({{"platen force", "#9467bd", c.strain, c.force}}, "force-displacement", "strain", "F [N]");
+      html << report::svgPlot({{"broken bonds", "#2ca02c", c.strain, c.brokenFraction}}, "broken bonds", "strain",
+                              "fraction of the bonds");
+      html << report::svgPlot({{"contact particles", "#e377c2", c.strain, c.contactFraction}},
+                              "particles with a significant particle-particle force", "strain", "fraction");
     }
     html << "</body></html>\n";
     AtomicOutput rep(dir / "report.html");

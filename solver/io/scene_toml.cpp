@@ -293,7 +293,7 @@ void readParticles(Reader& top, RunConfig& c) {
     c.structure.bulkDensity = r.number("bulk_density", 0.0, kNonNegative);
     c.structure.sliceLength = r.number("slice_length", 0.0, kNonNegative);
     c.structure.restLength = r.string("rest_length", "structure");
-    c.structure.minFragmentFraction = r.number("min_fragment_fraction", 0.0, Range{0, 1, true, true});
+    c.structure.minFragmentFraction = r.number("min_fragment_fraction", 0.0, Range{0, 1, false, false});
     if (c.structure.restLength != "structure" && c.structure.restLength != "distance")
       r.fail("rest_length", *r.get("rest_length"), "'structure' (the file's rest lengths) or 'distance' (force-free start)");
     r.finish({"file", "sha256", "material", "bond_material", "bulk_density", "slice_length", "rest_length",

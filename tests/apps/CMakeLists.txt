@@ -23,6 +23,14 @@ if(TARGET ct2bpm)
   set_tests_properties(Apps.run_demo_sample PROPERTIES LABELS apps TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "solver:  [0-9]+ history rows")
 endif()
+# The compression test's hand-over of a results snapshot (bpm-run --structure r.h5:last).
+if(TARGET ct2bpm AND TARGET bpm-run)
+  add_test(NAME Apps.compression_handover
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compression_handover.sh $<TARGET_FILE:ct2bpm> $<TARGET_FILE:bpm-run>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/compression_handover)
+  set_tests_properties(Apps.compression_handover PROPERTIES LABELS "apps;solver" TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "all cases pass")
+endif()
 # porecompare end to end and its bad input.
 if(TARGET porecompare AND TARGET bpm-run)
   add_test(NAME Apps.porecompare

@@ -46,9 +46,22 @@ assert a["dice_voxels"] <= min(a["hull_voxels"], a["model_hull_voxels"])
 # Snapshot 0 of a run is the structure (no particle porosity yet): the same numbers.
 for k in keys:
     assert abs(a[k] - b[k]) < 1e-12, (k, a[k], b[k])
+# The run in r.h5 is a compression (platens closing in): its force-displacement block and CSV.
+assert "compression" not in a and "compression" in b, "compression block only for a results file with moving platens"
+cb = b["compression"]
+# (2e-5 s: the platens, 4 um off, have not touched yet: zero force)
+assert 1e-3 < cb["raw_diameter_m"] < 1e-2 and cb["final_strain"] > 0 and cb["peak_force_N"] >= 0, cb
+assert 0 <= cb["final_broken_fraction"] <= 1 and 0 <= cb["contact_particle_fraction_end"] <= 1, cb
+import csv as _csv, h5py
+rows = list(_csv.reader(open(f"{d}/b/force_displacement.csv")))
+with h5py.File(f"{d}/r.h5", "r") as f:
+    n = f["history/time"].shape[0]
+    w0, w1 = f["history/wall0_displacement"][-1], f["history/wall1_displacement"][-1]
+assert rows[0][0] == "strain" and len(rows) == n + 1, (len(rows), n)
+assert abs(float(rows[-1][0]) - (w0 + w1) / cb["raw_diameter_m"]) < 1e-8, rows[-1]
 # report.html: self-contained (no external references), SVG plots, PNG slices that decode.
 import re, base64, zlib, struct
-for sub, svgs in (("a", 3), ("b", 4)):
+for sub, svgs in (("a", 3), ("b", 7)):
     html = open(f"{d}/{sub}/report.html").read()
     assert html.count("<svg") >= svgs, (sub, html.count("<svg"))
     assert not re.search(r'(src|href)="(?!data:)', html), "external reference in the report"
