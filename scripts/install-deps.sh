@@ -4,7 +4,9 @@
 set -euo pipefail
 pkgs=(build-essential cmake ninja-build ccache pkg-config
       libopenvdb-dev libinsighttoolkit5-dev libeigen3-dev libhdf5-dev libtbb-dev libgtest-dev
-      libboost-iostreams-dev libblosc-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev)
+      libboost-iostreams-dev libblosc-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev
+      python3 python3-numpy python3-h5py  # the end-to-end tests read results files
+      chromium)                           # Apps.report_screenshot renders porecompare's report headless
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -382,13 +382,13 @@ int main(int argc, char** argv) {
     html << report::svgPlot({{"CT", "#555", psd(sc), sc.volumeFraction}, {"model", "#d9822b", psd(sm), sm.volumeFraction}},
                             "pore-size distribution (local thickness)", "pore diameter [um]", "volume fraction");
     html << "<h2>Slices</h2><p>model: particles orange, bonds green, pores blue; CT: solid grey, pores blue; "
-            "white: outside the hull.</p>\n";
+            "white: outside the hull (each side's own, --model-hull).</p>\n";
     const int yc = int(std::lround((pc.axisY - g.origin[1]) / h)), zc = g.dims[2] / 2;
     const int stepA = std::max(1, (g.dims[2] + 639) / 640), stepR = std::max(1, (g.dims[0] + 399) / 400);
     for (const auto& [plane, index, step, name] :
          {std::tuple{0, std::clamp(yc, 0, g.dims[1] - 1), stepA, "axial slice (x-z, through the axis)"},
           std::tuple{1, zc, stepR, "radial slice (x-y, mid-length)"}}) {
-      const SliceImage a = slice(g, plane, index, step, hull, &v.particle, &v.bond, nullptr);
+      const SliceImage a = slice(g, plane, index, step, modelHullMask, &v.particle, &v.bond, nullptr);
       const SliceImage b = slice(g, plane, index, step, hull, nullptr, nullptr, &ct.solid);
       html << "<figure>" << report::pngImg(a.rgb, a.w, a.h, std::string("model ") + name) << "<figcaption>model, " << name
            << "</figcaption></figure><figure>" << report::pngImg(b.rgb, b.w, b.h, std::string("CT ") + name)

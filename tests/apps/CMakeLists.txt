@@ -31,6 +31,17 @@ if(TARGET ct2bpm AND TARGET bpm-run)
   set_tests_properties(Apps.compression_handover PROPERTIES LABELS "apps;solver" TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "all cases pass")
 endif()
+# porecompare's report rendered by headless Chromium (installed by scripts/install-deps.sh).
+find_program(PELLETBPM_CHROMIUM NAMES chromium chromium-browser google-chrome)
+if(TARGET porecompare AND PELLETBPM_CHROMIUM)
+  add_test(NAME Apps.report_screenshot
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_screenshot.sh $<TARGET_FILE:ct2bpm> $<TARGET_FILE:porecompare>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/report_screenshot)
+  set_tests_properties(Apps.report_screenshot PROPERTIES LABELS "apps;analysis" TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "pore-blue pixels: ok")
+elseif(TARGET porecompare)
+  message(STATUS "PelletBPM: no chromium found; Apps.report_screenshot is not added (scripts/install-deps.sh installs it)")
+endif()
 # porecompare end to end and its bad input.
 if(TARGET porecompare AND TARGET bpm-run)
   add_test(NAME Apps.porecompare
