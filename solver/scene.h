@@ -124,6 +124,8 @@ struct BlowupSettings {
 enum class AreaSource : unsigned char {
   Given = 0,   // ParticleSpec::externalArea (a structure's /particles/external_area); missing = 0
   Sphere = 1,  // 4 pi r0^2 for every particle (a free particle: the single-particle validation)
+  Detect = 2,  // found at the start by the surface detection of Sect. 2.5.2 (coupled runs: a slice,
+               // whose cut faces the structure's areas do not know)
 };
 
 // Heat transfer, drying, pyrolysis and shrinkage (Sect. 2.3-2.6). Each module is a switch: a scene

@@ -19,9 +19,74 @@ std::string TimestepEstimate::describe() const {
   if (particle < 0) return "no critical time step (no free particle interacts)";
   o << "critical time step " << critical << " s (at particle " << particle << " with " << particleBonds
     << " bonds; bonds alone " << bondLimit << " s, contacts alone " << contactLimit << " s; Rayleigh time "
-    << rayleigh << " s for information)";
+    << rayleigh << " s for information";
+  if (rotationLimit < TimestepEstimate::kNone)
+    o << "; rotation " << rotationLimit << " s (" << kMaxRotationPerStep << " rad per step at the fastest spin)";
+  if (maxInitialOverlapRatio > 0) o << "; largest initial overlap " << maxInitialOverlapRatio << " of R*";
+  o << ")";
   return o.str();
 }
+
+namespace {
+// Per particle, the largest overlap (m) it has at the start with any other particle (bonded or
+// not: contacts act on both) and with any wall; and the largest delta / R* over its particle pairs.
+// Cells of the largest diameter, sorted keys, 27 neighbours each: O(N log N).
+template <class T>
+void initialOverlaps(const State<T>& s, std::vector<double>& pairOverlap, std::vector<double>& wallOverlap,
+                     double& maxRatio) {
+  const ParticleArrays<T>& p = s.particles;
+  const std::size_t n = p.size();
+  pairOverlap.assign(n, 0.0);
+  wallOverlap.assign(n, 0.0);
+  maxRatio = 0;
+  double rmax = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    if (p.active(k)) rmax = std::max(rmax, double(p.radius[k]));
+  if (!(rmax > 0)) return;
+  const double cell = 2 * rmax;
+  const auto coord = [&](double x) { return std::int64_t(std::floor(x / cell)); };
+  const auto key = [](std::int64_t i, std::int64_t j, std::int64_t l) {
+    return (std::uint64_t(i & 0x1fffff) << 42) | (std::uint64_t(j & 0x1fffff) << 21) | std::uint64_t(l & 0x1fffff);
+  };
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> order;
+  order.reserve(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!p.active(k)) continue;
+    const Vec3d x = vec3Cast<double>(p.position[k]);
+    order.push_back({key(coord(x.x), coord(x.y), coord(x.z)), std::uint32_t(k)});
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<double> ratio(n, 0.0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 512), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t e = r.begin(); e != r.end(); ++e) {
+      const std::uint32_t k = order[e].second;
+      const Vec3d x = vec3Cast<double>(p.position[k]);
+      const double rk = double(p.radius[k]);
+      const std::int64_t ci = coord(x.x), cj = coord(x.y), cl = coord(x.z);
+      for (int di = -1; di <= 1; ++di)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int dl = -1; dl <= 1; ++dl) {
+            const std::uint64_t want = key(ci + di, cj + dj, cl + dl);
+            auto it = std::lower_bound(order.begin(), order.end(), std::pair<std::uint64_t, std::uint32_t>{want, 0});
+            for (; it != order.end() && it->first == want; ++it) {
+              const std::uint32_t q = it->second;
+              if (q == k) continue;
+              const double rq = double(p.radius[q]);
+              const double o = rk + rq - norm(vec3Cast<double>(p.position[q]) - x);
+              if (o > pairOverlap[k]) pairOverlap[k] = o;
+              if (o > 0) ratio[k] = std::max(ratio[k], o * (rk + rq) / (rk * rq));
+            }
+          }
+      for (std::size_t w = 0; w < s.walls.size(); ++w) {
+        const WallPlane<T>& plane = s.walls.plane[w];
+        const double o = rk - dot(x - vec3Cast<double>(plane.point), vec3Cast<double>(plane.normal));
+        wallOverlap[k] = std::max(wallOverlap[k], o);
+      }
+    }
+  });
+  for (const double v : ratio) maxRatio = std::max(maxRatio, v);
+}
+}  // namespace
 
 template <class T>
 TimestepEstimate estimateTimestep(const State<T>& s, const ModelTables<T>& t, const Scene& scene) {
@@ -42,15 +107,21 @@ TimestepEstimate estimateTimestep(const State<T>& s, const ModelTables<T>& t, co
   }
 
   const TimestepSettings& ts = scene.timestep;
-  const auto overlapFor = [&](double effMass, double effModulus, double effRadius) {
-    double o = ts.contactOverlapRatio * effRadius;
+  // The contact stiffness is taken at the larger of the assumed overlap (contact_overlap_ratio, or
+  // the impact overlap) and the overlap the particle actually has at the start: a packing whose
+  // overlaps exceed the assumption would otherwise be stepped above its limit.
+  std::vector<double> pairOverlap, wallOverlap;
+  double maxOverlapRatio = 0;
+  initialOverlaps(s, pairOverlap, wallOverlap, maxOverlapRatio);
+  const auto overlapFor = [&](double effMass, double effModulus, double effRadius, double actual) {
+    double o = std::max(ts.contactOverlapRatio * effRadius, actual);
     if (ts.contactImpactVelocity > 0) o = std::max(o, hertzImpactOverlap(effMass, effModulus, effRadius, ts.contactImpactVelocity));
     return o;
   };
 
   struct Limit {
     double dt = TimestepEstimate::kNone, bond = TimestepEstimate::kNone, contact = TimestepEstimate::kNone;
-    double rayleigh = TimestepEstimate::kNone;
+    double rayleigh = TimestepEstimate::kNone, rotation = TimestepEstimate::kNone;
     std::int64_t particle = -1;
   };
   std::vector<Limit> perParticle(n);
@@ -78,8 +149,8 @@ TimestepEstimate estimateTimestep(const State<T>& s, const ModelTables<T>& t, co
       // expected number of contacts; sphere-sphere with an equal partner, or sphere-wall.
       Block6 contact;
       double lambdaContact = 0, zeta = 0;
-      const auto consider = [&](const ContactParams<T>& c, double effRadius, double effMass) {
-        const double o = overlapFor(effMass, c.effModulus, effRadius);
+      const auto consider = [&](const ContactParams<T>& c, double effRadius, double effMass, double actual) {
+        const double o = overlapFor(effMass, c.effModulus, effRadius, actual);
         Block6 one;
         addSpringBlock(one, {1, 0, 0}, r, hertzNormalStiffness<double>(c.effModulus, effRadius, o),
                        hertzTangentialStiffness<double>(c.effShearModulus, effRadius, o), 0, 0, 1 / m, 1 / inertia);
@@ -87,8 +158,9 @@ TimestepEstimate estimateTimestep(const State<T>& s, const ModelTables<T>& t, co
         if (l > lambdaContact) lambdaContact = l, contact = one;
         zeta = std::max(zeta, 0.5 * double(c.dampingFactor));
       };
-      if (scene.contacts.enabled) consider(t.pair(p.material[k], p.material[k]), 0.5 * r, 0.5 * m);
-      for (std::size_t w = 0; w < s.walls.size(); ++w) consider(t.wallPair(s.walls.material[w], p.material[k]), r, m);
+      if (scene.contacts.enabled) consider(t.pair(p.material[k], p.material[k]), 0.5 * r, 0.5 * m, pairOverlap[k]);
+      for (std::size_t w = 0; w < s.walls.size(); ++w)
+        consider(t.wallPair(s.walls.material[w], p.material[k]), r, m, wallOverlap[k]);
       Block6 all = bonds;
       for (int i = 0; i < 6; ++i)
         for (int j = 0; j < 6; ++j) all.a[i][j] += ts.contactCoordination * contact.a[i][j];
@@ -101,15 +173,32 @@ TimestepEstimate estimateTimestep(const State<T>& s, const ModelTables<T>& t, co
       if (lambdaBonds > 0) out.bond = leapfrogCriticalStep(lambdaBonds, 0.0);
       if (lambdaContact > 0) out.contact = leapfrogCriticalStep(lambdaContact, zeta);
       out.particle = std::int64_t(k);
+      // Rotation: the leapfrog's rotation update is stable only while a particle turns less than
+      // ~0.015-0.02 rad per step, whatever the stiffness (a fast-tumbling bonded pair breaks at 0.11
+      // of the critical step at 1e5 rad/s); its own spin and, for a bonded neighbour, the pair's
+      // angular rate |v_rel x d| / |d|^2.
+      double spin = double(norm(p.angularVelocity[k]));
+      for (std::uint32_t e = start[k]; e < start[k + 1]; ++e) {
+        const std::uint32_t q = entry[e];
+        const std::uint32_t other = b.pair[q].i == k ? b.pair[q].j : b.pair[q].i;
+        const Vec3d d = vec3Cast<double>(p.position[other]) - vec3Cast<double>(p.position[k]);
+        const Vec3d v = vec3Cast<double>(p.velocity[other]) - vec3Cast<double>(p.velocity[k]);
+        const double d2 = dot(d, d);
+        if (d2 > 0) spin = std::max(spin, norm(cross(v, d)) / d2);
+      }
+      if (spin > 0) out.rotation = kMaxRotationPerStep / spin;
+      out.dt = std::min(out.dt, out.rotation);
     }
   });
 
   TimestepEstimate e;
+  e.maxInitialOverlapRatio = maxOverlapRatio;
   for (std::size_t k = 0; k < n; ++k) {
     const Limit& l = perParticle[k];
     e.rayleigh = std::min(e.rayleigh, l.rayleigh);
     e.bondLimit = std::min(e.bondLimit, l.bond);
     e.contactLimit = std::min(e.contactLimit, l.contact);
+    e.rotationLimit = std::min(e.rotationLimit, l.rotation);
     if (l.particle >= 0 && l.dt < e.critical) {
       e.critical = l.dt;
       e.particle = l.particle;

@@ -139,7 +139,9 @@ int main(int argc, char** argv) {
                  "extent along x, the platens' axis)");
   cli.add_option("--radial-bins", radialBins, "radial profile bins (default 30)")->check(CLI::Range(1, 100000));
   cli.add_option("--axial-bins", axialBins, "axial profile bins (default 60)")->check(CLI::Range(1, 100000));
-  cli.add_flag("-q,--quiet", app::gGlobal.quiet, "no progress output, no JSON on stdout");
+  bool printJson = false;
+  cli.add_flag("-q,--quiet", app::gGlobal.quiet, "no progress output, no JSON on stdout (unless --json)");
+  cli.add_flag("--json", printJson, "print metrics.json on stdout, also with -q");
   cli.add_option("--threads", app::gGlobal.threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
   app::addForceFlag(cli);
   int rc = kExitOk;
@@ -340,6 +342,7 @@ int main(int argc, char** argv) {
       }
     }
     app::emitReport(j, (dir / "metrics.json").string());
+    if (printJson && app::gGlobal.quiet) std::fputs((j.dump(2) + "\n").c_str(), stdout);
 
     // report.html: one self-contained file (inline SVG plots, embedded PNG slices).
     using report::Series;

@@ -34,10 +34,10 @@ CoupledTransport<T>::CoupledTransport(const RunConfig& cfg, Simulation<T>& sim, 
   if (t.surfaceUpdateBrokenFraction > 0)
     brokenTrigger_ = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(t.surfaceUpdateBrokenFraction *
                                                                                      double(scene_.bonds.size()))));
-  if (brokenTrigger_ || t.surfaceUpdateInterval > 0) {
+  if (brokenTrigger_ || t.surfaceUpdateInterval > 0 || t.areaSource == AreaSource::Detect) {
     if (!opt.areaProvider)
-      throw InputError(cfg.sceneFile + ": thermal.surface_update_* needs the imaging surface detection, which this "
-                       "build of bpm-run lacks (built without imaging); expected both 0");
+      throw InputError(cfg.sceneFile + ": thermal.surface_update_* and external_area = \"detect\" need the imaging "
+                       "surface detection, which this build of bpm-run lacks (built without imaging)");
     areas_ = opt.areaProvider(t.surfaceVoxelSize, t.surfaceProbeDiameter);
   }
   if (cp) {
@@ -51,6 +51,7 @@ CoupledTransport<T>::CoupledTransport(const RunConfig& cfg, Simulation<T>& sim, 
     st_.lastLimit = limit_.dt;
     st_.surfaceBroken = sim.breakEvents().size();
     st_.surfaceTime = st_.time;
+    if (t.areaSource == AreaSource::Detect) updateSurface(sim);  // the areas of the specimen as given
   }
 }
 

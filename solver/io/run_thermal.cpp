@@ -113,6 +113,9 @@ double transportTimestep(const RunConfig& cfg, const TransportLimit& limit) {
 }
 
 RunSummary runTransport(const RunOptions& opt, const RunConfig& cfg, std::optional<Checkpoint>& cp) {
+  if (cfg.scene.thermal.areaSource == AreaSource::Detect)
+    throw InputError(cfg.sceneFile + ": thermal.external_area = \"detect\" is for coupled runs (physics.mechanics = "
+                     "true); a transport-only scene takes 'structure' or 'sphere'");
   if (opt.backendName != "cpu" && !opt.transport)
     throw InputError("--backend " + opt.backendName + ": this build has no " + opt.backendName +
                      " transport pass; expected --backend cpu");

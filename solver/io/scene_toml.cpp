@@ -471,9 +471,7 @@ void applyStructure(RunConfig& c, const Structure& full, const std::string& sha2
     if (!(hull > 0) || !std::isfinite(hull))
       throw InputError(where + " has no attribute result.hull_volume (m^3; written by ct2bpm build since session 8); "
                        "structure.bulk_density needs it: remove bulk_density or rebuild the structure");
-    if (c.structure.sliceLength > 0)
-      throw InputError(where + ": structure.bulk_density refers to the whole structure's hull; expected no "
-                       "structure.slice_length with it");
+    // rho_p from the whole structure (its hull and all its particles); a slice keeps that density.
     double volume = 0;
     for (double r : full.radius) volume += 4.0 / 3.0 * 3.14159265358979323846 * r * r * r;
     const double rho = c.structure.bulkDensity * hull / volume;

@@ -56,8 +56,12 @@ void readConversion(Reader& top, RunConfig& c) {
   const std::string area = r.string("external_area", "structure");
   if (area == "structure" || area == "given") t.areaSource = AreaSource::Given;
   else if (area == "sphere") t.areaSource = AreaSource::Sphere;
-  else r.fail("external_area", *r.get("external_area"), "'structure' (the structure's / particles' external_area) or 'sphere' (4 pi r0^2)");
+  else if (area == "detect") t.areaSource = AreaSource::Detect;
+  else r.fail("external_area", *r.get("external_area"), "'structure' (the structure's / particles' external_area), "
+              "'sphere' (4 pi r0^2) or 'detect' (the surface detection at the start)");
   t.externalAreaTotal = r.number("external_area_total", 0.0, kNonNegative);
+  if (t.areaSource == AreaSource::Detect && t.externalAreaTotal > 0)
+    r.failText("external_area_total", "scales given areas; expected none with external_area = \"detect\"");
   t.surfaceUpdateBrokenBonds = r.count("surface_update_broken_bonds", 0, 0);
   t.surfaceUpdateBrokenFraction = r.number("surface_update_broken_fraction", 0.0, Range{0, 1, false, false});
   if (t.surfaceUpdateBrokenBonds && t.surfaceUpdateBrokenFraction > 0)

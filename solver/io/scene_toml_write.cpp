@@ -73,7 +73,9 @@ std::string resolvedSceneToml(const RunConfig& c) {
               : std::string())
       << "\nbiomass_conductivity = " << num(L.species.biomassConductivity)
       << "\nchar_conductivity = " << num(L.species.charConductivity) << "\nexternal_area = "
-      << (t.areaSource == AreaSource::Sphere ? "\"sphere\"" : "\"structure\"")
+      << (t.areaSource == AreaSource::Sphere   ? "\"sphere\""
+          : t.areaSource == AreaSource::Detect ? "\"detect\""
+                                               : "\"structure\"")
       << "\nexternal_area_total = " << num(t.externalAreaTotal)
       << "\nsurface_update_broken_bonds = " << t.surfaceUpdateBrokenBonds
       << "\nsurface_update_broken_fraction = " << num(t.surfaceUpdateBrokenFraction)

@@ -21,7 +21,7 @@ if(TARGET ct2bpm)
            COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/run-demo.sh ${PROJECT_BINARY_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/run_demo_sample --sample)
   set_tests_properties(Apps.run_demo_sample PROPERTIES LABELS apps TIMEOUT 300
-                       PASS_REGULAR_EXPRESSION "solver:  [0-9]+ history rows")
+                       PASS_REGULAR_EXPRESSION "devol: +[0-9]+ history rows")
 endif()
 # The compression test's hand-over of a results snapshot (bpm-run --structure r.h5:last).
 if(TARGET ct2bpm AND TARGET bpm-run)

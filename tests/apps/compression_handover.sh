@@ -88,6 +88,22 @@ for mode in ("distance", "structure"):
     assert "contact_force" in c0["particles"], "snapshots carry the contact force"
 print("compression hand-over: %d of %d particles, %d bonds kept" % (len(keep), len(x), len(bonds)))
 PY
+# external_area = "detect" on a slice: its cut faces receive area that the structure's own areas
+# (found on the whole pellet) do not have.
+for mode in detect structure; do
+  sed -e 's/^end_time = .*/end_time = 0.02/' -e "s/^external_area = .*/external_area = \"$mode\"/" \
+      -e 's/^slice_length = .*/slice_length = 6e-4/' -e 's/^snapshot_every_time = .*/snapshot_every_time = 0/' \
+      "$src/data/scenes/demo-devol.toml" > "$dir/d-$mode.toml"
+  "$bpmrun" -q --scene "$dir/d-$mode.toml" --structure "$dir/s.h5" --out "$dir/d-$mode.h5" > /dev/null ||
+    { echo "FAIL: devol slice ($mode)"; fail=1; }
+done
+python3 - "$dir" <<'PY' || fail=1
+import sys, h5py
+d = sys.argv[1]
+a = {m: h5py.File(f"{d}/d-{m}.h5", "r")["history/external_area"][0] for m in ("detect", "structure")}
+assert a["detect"] > 1.2 * a["structure"] > 0, a
+print("detected slice area %.3g m^2 vs the structure's %.3g m^2" % (a["detect"], a["structure"]))
+PY
 bin=$bpmrun
 # shellcheck source=tests/apps/expect2.sh
 source "$(dirname "$0")/expect2.sh"

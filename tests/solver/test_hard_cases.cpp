@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <string>
 
 #include "common/error.h"
@@ -91,6 +92,106 @@ TEST(Timestep, DenseBlockEstimateIsWithinTenPercentOfTheLimit) {
   Simulation<double> sim(s);
   EXPECT_THROW(sim.run(1000), SimulationError);
   EXPECT_LT(sim.stepCount(), 500u);
+}
+
+// A bonded pair tumbling rigidly about z (each particle spins at w, the pair orbits its midpoint
+// at w). The stiffness bound knows nothing of w; the rotation update gains energy at a rate that
+// grows with w dt (measured on this pair over 1e5 steps: +0.013 % at 0.0005 rad per step, +0.05 %
+// at 0.001, +0.44 % at 0.0025, +5 % at 0.005, and at 0.009 the energy grows 3.7x and the bond
+// breaks), however far below the stiffness bound dt is. Here w dt_stiff = 0.16 rad (the centrifugal
+// strain (w dt_stiff)^2 / 8 = 0.3 % is harmless): the estimate must be the rotation limit
+// kMaxRotationPerStep / w = 0.002 / w; at 0.9 x it the pair keeps its energy within 1 % over 1e5
+// steps (~6 turns), and at 0.009 rad per step (allowed above the estimate) it does not.
+Scene tumblingPair(double omega, double dt) {
+  Scene s = test::baseScene(dt);
+  s.contacts.enabled = false;
+  s.particles = {test::particle({-130e-6, 0, 0}), test::particle({130e-6, 0, 0})};
+  for (ParticleSpec& q : s.particles) {
+    q.angularVelocity = {0, 0, omega};
+    q.velocity = cross(Vec3d{0, 0, omega}, q.position);
+  }
+  s.bonds = {BondSpec{0, 1, 50e-6, 0, 0}};
+  return s;
+}
+
+TEST(Timestep, FastTumblingPairIsLimitedByItsRotationRate) {
+  const double stiff = criticalOf(tumblingPair(0, 1e-9));
+  const double omega = 0.16 / stiff;
+  Scene s = tumblingPair(omega, 1e-9);
+  s.timestep.allowAboveCritical = true;
+  const TimestepEstimate e = Simulation<double>(s).timestepEstimate();
+  EXPECT_NEAR(e.rotationLimit, kMaxRotationPerStep / omega, 1e-12 * e.rotationLimit);
+  EXPECT_DOUBLE_EQ(e.critical, e.rotationLimit);
+  EXPECT_NEAR(e.bondLimit, stiff, 1e-9 * stiff);
+  EXPECT_NE(e.describe().find("rotation"), std::string::npos) << e.describe();
+  s.timestep.dt = 0.9 * e.critical;
+  s.timestep.allowAboveCritical = false;
+  Simulation<double> sim(s);
+  const double e0 = sim.energies().total();
+  double hi = e0, lo = e0;
+  sim.run(100000, [&](const Simulation<double>& x) {
+    const double t = x.energies().total();
+    hi = std::max(hi, t), lo = std::min(lo, t);
+    return true;
+  }, 100);
+  std::printf("tumbling pair at 0.9 x the rotation limit: energy %.6f .. %.6f of E0, broken %zu\n", lo / e0, hi / e0,
+              sim.breakEvents().size());
+  EXPECT_TRUE(sim.breakEvents().empty());
+  EXPECT_LT(hi / e0, 1.01);
+  EXPECT_GT(lo / e0, 0.99);
+  s.timestep.dt = 0.009 / omega;
+  s.timestep.allowAboveCritical = true;
+  Simulation<double> fast(s);
+  double top = e0;
+  try {
+    fast.run(100000, [&](const Simulation<double>& x) {
+      top = std::max(top, x.energies().total());
+      return x.breakEvents().empty();
+    }, 100);
+  } catch (const SimulationError&) {
+    top = HUGE_VAL;  // the blow-up watch stopped it
+  }
+  std::printf("at 0.009 rad per step: max energy %.3f of E0, broken %zu\n", top / e0, fast.breakEvents().size());
+  EXPECT_TRUE(!fast.breakEvents().empty() || top > 2 * e0);
+}
+
+// A bonded block packed with overlaps of 20 % of R* (spacing 1.9 r), contacts on and undamped
+// (e = 1). The contact part of the estimate assumed contact_overlap_ratio = 0.05 of R*; with the
+// actual overlaps taken in, the estimate equals the one made with contact_overlap_ratio = 0.2 (the
+// same overlap) and the run at 1.0 x it stays bounded.
+TEST(Timestep, InitialOverlapsLargerThanAssumedEnterTheEstimate) {
+  Scene s = test::baseScene(1e-9);
+  s.particleContact.restitution = 1.0;
+  BlockSpec block;
+  block.nx = block.ny = block.nz = 5;
+  block.spacing = 1.9 * test::kRadius;
+  block.bondReach = 1.05;  // face neighbours
+  block.randomVelocity = 1e-3;
+  addBondedBlock(s, block);
+  s.timestep.allowAboveCritical = true;
+  const TimestepEstimate e = Simulation<double>(s).timestepEstimate();
+  EXPECT_NEAR(e.maxInitialOverlapRatio, 0.2, 1e-9);
+  Scene informed = s;
+  informed.timestep.contactOverlapRatio = 0.2;
+  const TimestepEstimate f = Simulation<double>(informed).timestepEstimate();
+  EXPECT_NEAR(e.contactLimit / f.contactLimit, 1.0, 1e-9);
+  EXPECT_NEAR(e.critical / f.critical, 1.0, 1e-9);
+  Scene assumed = s;  // what the assumption alone gives: the same block pulled apart to no overlap
+  for (ParticleSpec& q : assumed.particles) q.position = q.position * (2.2 / 1.9);
+  assumed.bonds.clear();
+  const TimestepEstimate g = Simulation<double>(assumed).timestepEstimate();
+  EXPECT_LT(e.contactLimit, 0.8 * g.contactLimit);  // (0.05 / 0.2)^(1/4) = 0.71
+  s.timestep.dt = e.critical;
+  s.timestep.allowAboveCritical = false;
+  Simulation<double> sim(s);
+  const double e0 = sim.energies().total();
+  double hi = e0;
+  sim.run(5000, [&](const Simulation<double>& x) {
+    hi = std::max(hi, x.energies().total());
+    return true;
+  }, 50);
+  std::printf("overlapped block at 1.0 x the estimate: max energy %.4f of E0\n", hi / e0);
+  EXPECT_LT(hi, 1.5 * e0);
 }
 
 TEST(Timestep, OverrideAboveCriticalStopsWithAClearError) {
