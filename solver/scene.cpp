@@ -173,6 +173,7 @@ void validateScene(const Scene& s) {
   if (s.damping.kind == DampingKind::Local) checkRange(s.damping.coefficient, 0, 1, false, true, "damping.coefficient (local)");
   checkRange(s.contacts.skin, 0, kInf, false, false, "contacts.skin");
   checkRange(s.blowup.energyRatio, 1, kInf, true, false, "blowup.energyRatio");
+  checkRange(s.blowup.energyWarnRatio, 1, kInf, true, false, "blowup.energyWarnRatio");
   checkRange(s.blowup.maxStepOverRadius, 0, kInf, true, false, "blowup.maxStepOverRadius");
   if (s.blowup.energyCheckEvery < 1) fail("blowup.energyCheckEvery", std::to_string(s.blowup.energyCheckEvery), ">= 1");
   validateThermal(s);

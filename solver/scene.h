@@ -115,8 +115,12 @@ struct BlowupSettings {
   //   breakage only remove energy), plus a floor of 1e-6 of the elastic energy its bonds can hold at
   //   their strength. Checked every energyCheckEvery steps (one pass over bonds and contacts); an
   //   unstable mode grows by a factor > 2 per step, so it is caught long before overflow.
+  // Below that, a total energy above energyWarnRatio times what the system can have is a warning
+  // (Simulation::energyWarning(); bpm-run prints it): energy the system was not given, from a step
+  // too large for some mode, that grows slowly instead of blowing up.
   double maxStepOverRadius = 0.5;
-  double energyRatio = 1e3;
+  double energyRatio = 10;
+  double energyWarnRatio = 1.5;
   int energyCheckEvery = 10;
 };
 

@@ -80,6 +80,15 @@ void Simulation<T>::checkBlowup() {
   if (finite && !fast && state_.step % static_cast<std::uint64_t>(b.energyCheckEvery) == 0)
     total = backend_->energies().total();
   const bool energetic = total > b.energyRatio * energyBudget_;
+  if (finite && !fast && !energetic && total > b.energyWarnRatio * energyBudget_ && energyWarning_.empty()) {
+    std::ostringstream o;
+    o.precision(4);
+    o << "the total energy reached " << total / energyBudget_ << " x the energy the system can have ("
+      << energyBudget_ << " J: its initial energy, the work put in and a floor) at step " << state_.step
+      << " (t = " << state_.time << " s): energy it was not given, the step is likely too large for some mode; dt = "
+      << scene_.timestep.dt << " s against the " << estimate_.describe();
+    energyWarning_ = o.str();
+  }
   if (finite && !fast && !energetic) return;
   std::ostringstream o;
   o.precision(4);

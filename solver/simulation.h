@@ -112,6 +112,9 @@ public:
   // (the continuation agrees to rounding).
   void restore(const State<T>& saved, const RunLog& log);
   RunLog runLog() const { return {broken_, removed_, energyBudget_}; }
+  // Set once the total energy first exceeded blowup.energyWarnRatio x what the system can have
+  // (empty otherwise): the run goes on, the caller reports it.
+  const std::string& energyWarning() const { return energyWarning_; }
 
 private:
   void checkBlowup();
@@ -128,6 +131,7 @@ private:
   std::vector<BreakEvent> broken_;
   std::vector<RemovalEvent> removed_;
   double energyBudget_ = 0;  // J: initial energy + floor + work put in so far
+  std::string energyWarning_;
 };
 
 // History columns (one entry per record() call), for history.csv and results.h5 /history.

@@ -192,6 +192,7 @@ std::string RunSummary::summaryText() const {
   if (bonds) o << ", " << fmt("%.2f", nsPerBondStep) << " ns per bond-step";
   o << " (" << particles << " particles, " << bonds << " bonds; " << backend << " backend, " << precision
     << " precision)\n";
+  if (!energyWarning.empty()) o << "  WARNING: " << energyWarning << "\n";
   o << "  broken bonds " << brokenBonds << " of " << bonds;
   if (bonds) o << " (" << fmt("%.3g", 100.0 * double(brokenBonds) / double(bonds)) << " %)";
   o << ", removed particles " << removedParticles << "\n";
@@ -334,6 +335,10 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
       sum.transportSeconds += std::chrono::duration<double>(Clock::now() - s1).count();
     }
     progress.advance();
+    if (sum.energyWarning.empty() && !sim.energyWarning().empty()) {  // said once, when first seen
+      sum.energyWarning = sim.energyWarning();
+      std::fprintf(stderr, "\nbpm-run: warning: %s\n", sum.energyWarning.c_str());
+    }
     reason = Progress::cancelled() ? "interrupted" : stopReason(cfg, sim, ct);
     const std::uint64_t step = sim.stepCount();
     const double t = sim.time();

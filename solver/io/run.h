@@ -54,6 +54,7 @@ struct RunSummary {
   // "85 % of the bond breakages within 0.5 s after dX_C > 0.1") and before any onset.
   std::uint64_t breakagesWithinHalfSecondOfCharOnset = 0, breakagesBeforeCharOnset = 0, breakagesByLoad = 0;
   double mechanicsSeconds = 0, transportSeconds = 0;
+  std::string energyWarning;      // Simulation::energyWarning() ("" = none)
   std::string summaryText() const;
 };
 

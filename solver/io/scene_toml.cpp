@@ -160,8 +160,9 @@ void readContacts(Reader& top, RunConfig& c) {
     BlowupSettings& b = c.scene.blowup;
     b.maxStepOverRadius = r.number("max_step_over_radius", b.maxStepOverRadius, kPositive);
     b.energyRatio = r.number("energy_ratio", b.energyRatio, Range{1, kInf, true, false});
+    b.energyWarnRatio = r.number("energy_warn_ratio", b.energyWarnRatio, Range{1, kInf, true, false});
     b.energyCheckEvery = static_cast<int>(r.count("energy_check_every", b.energyCheckEvery, 1));
-    r.finish({"max_step_over_radius", "energy_ratio", "energy_check_every"});
+    r.finish({"max_step_over_radius", "energy_ratio", "energy_warn_ratio", "energy_check_every"});
   }
   if (const toml::table* t = top.table("domain")) {
     Reader r(*t, "domain", top.where());

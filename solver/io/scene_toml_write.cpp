@@ -128,7 +128,8 @@ std::string resolvedSceneToml(const RunConfig& c) {
   o << "\n[damping]\nkind = \"" << kinds[static_cast<int>(s.damping.kind)] << "\"\ncoefficient = "
     << num(s.damping.coefficient) << "\n";
   o << "\n[blowup]\nmax_step_over_radius = " << num(s.blowup.maxStepOverRadius)
-    << "\nenergy_ratio = " << num(s.blowup.energyRatio) << "\nenergy_check_every = " << s.blowup.energyCheckEvery
+    << "\nenergy_ratio = " << num(s.blowup.energyRatio) << "\nenergy_warn_ratio = " << num(s.blowup.energyWarnRatio)
+    << "\nenergy_check_every = " << s.blowup.energyCheckEvery
     << "\n";
   if (s.domain.bounded()) o << "\n[domain]\nlo = " << vec(s.domain.lo) << "\nhi = " << vec(s.domain.hi) << "\n";
   for (const WallSpec& w : s.walls)

@@ -194,6 +194,34 @@ TEST(Timestep, InitialOverlapsLargerThanAssumedEnterTheEstimate) {
   EXPECT_LT(hi, 1.5 * e0);
 }
 
+// The energy watch against energy the system was not given, growing slowly: velocities scaled up
+// behind the solver's back (no stateChanged(), so the budget does not know). Up to 1.5 x the
+// budget the run is quiet; above it (here ~2-4 x) it warns once and goes on; above 10 x it stops.
+TEST(Blowup, EnergyNotGivenWarnsThenStops) {
+  Scene s = test::baseScene(1e-9);
+  s.contacts.enabled = false;
+  BlockSpec block;
+  block.nx = block.ny = block.nz = 4;
+  block.spacing = 2.2 * test::kRadius;
+  block.randomVelocity = 1.0;  // kinetic energy far above the budget's floor (1e-6 of the bonds' capacity)
+  addBondedBlock(s, block);
+  s.timestep.allowAboveCritical = true;
+  s.timestep.dt = 0.5 * Simulation<double>(s).timestepEstimate().critical;
+  s.timestep.allowAboveCritical = false;
+  Simulation<double> sim(s);
+  sim.run(200);
+  EXPECT_TRUE(sim.energyWarning().empty()) << sim.energyWarning();
+  const auto scale = [&](double f) {
+    for (auto& v : sim.state().particles.velocity) v *= f;
+  };
+  scale(2.0);
+  sim.run(200);
+  ASSERT_FALSE(sim.energyWarning().empty());
+  EXPECT_NE(sim.energyWarning().find("x the energy the system can have"), std::string::npos) << sim.energyWarning();
+  scale(5.0);
+  EXPECT_THROW(sim.run(200), SimulationError);
+}
+
 TEST(Timestep, OverrideAboveCriticalStopsWithAClearError) {
   Scene s = bondedPair(1.2 * criticalOf(bondedPair(1e-9, 3)), 3);
   s.timestep.allowAboveCritical = true;
