@@ -27,20 +27,47 @@ void requireSame(const BitMask& a, const BitMask& b, const char* what) {
 }
 }  // namespace
 
+namespace {
+// Bits set in [x0, x1) of a row, from its per-word prefix counts (prefix[w] = bits in words < w).
+inline std::size_t rangeCount(const std::uint64_t* row, const std::uint32_t* prefix, int x0, int x1) {
+  const auto upto = [&](int x) -> std::size_t {
+    const int w = x >> 6, b = x & 63;
+    return prefix[w] + (b ? std::size_t(std::popcount(row[w] & ((std::uint64_t(1) << b) - 1))) : 0);
+  };
+  return x1 > x0 ? upto(x1) - upto(x0) : 0;
+}
+// Sum of the x of the bits set in a word whose first bit is x = base.
+inline double bitPositionSum(std::uint64_t w, double base) {
+  static constexpr std::uint64_t kMask[6] = {0xAAAAAAAAAAAAAAAAull, 0xCCCCCCCCCCCCCCCCull, 0xF0F0F0F0F0F0F0F0ull,
+                                             0xFF00FF00FF00FF00ull, 0xFFFF0000FFFF0000ull, 0xFFFFFFFF00000000ull};
+  double s = base * std::popcount(w);
+  for (int k = 0; k < 6; ++k) s += double(1u << k) * std::popcount(w & kMask[k]);
+  return s;
+}
+}  // namespace
+
+// Row by row on the bit words (64 voxels each): counts by popcount, the centroid from per-word bit
+// position sums, the radial extent from each row's first and last hull voxel, and the radial bins
+// as nested x-intervals around the axis (bin < k where |x - cx| < sqrt(R_k^2 - dy^2)), counted from
+// prefix popcounts: no per-voxel work.
 PorosityResult porosity(const BitMask& solid, const BitMask& hull, const BitMask& probeClosed, int radialBins,
                         int axialBins) {
   requireSame(solid, hull, "porosity");
   requireSame(solid, probeClosed, "porosity");
   const GridGeometry& g = solid.geom;
-  const int nz = g.dims[2];
+  const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2], W = hull.wordsPerRow;
   PorosityResult r;
   // Per slice (TBB over z, summed in z order: deterministic): hull voxels and their x, y sums.
   std::vector<double> sx(nz, 0), sy(nz, 0), rmaxZ(nz, 0);
   std::vector<std::size_t> cnt(nz, 0);
   tbb::parallel_for(0, nz, [&](int z) {
-    for (int y = 0; y < g.dims[1]; ++y)
-      for (int x = 0; x < g.dims[0]; ++x)
-        if (hull.get(x, y, z)) sx[z] += x, sy[z] += y, ++cnt[z];
+    for (int y = 0; y < ny; ++y) {
+      const std::uint64_t* h = hull.row(y, z);
+      std::size_t n = 0;
+      for (int w = 0; w < W; ++w)
+        if (h[w]) n += std::popcount(h[w]), sx[z] += bitPositionSum(h[w], 64.0 * w);
+      cnt[z] += n, sy[z] += double(n) * y;
+    }
   });
   double SX = 0, SY = 0;
   int zlo = nz, zhi = -1;
@@ -51,10 +78,17 @@ PorosityResult porosity(const BitMask& solid, const BitMask& hull, const BitMask
   if (!r.hullVoxels) throw std::invalid_argument("porosity: the hull is empty");
   const double cx = SX / double(r.hullVoxels), cy = SY / double(r.hullVoxels);
   r.axisX = g.origin[0] + cx * g.voxel_size, r.axisY = g.origin[1] + cy * g.voxel_size;
-  tbb::parallel_for(0, nz, [&](int z) {
-    for (int y = 0; y < g.dims[1]; ++y)
-      for (int x = 0; x < g.dims[0]; ++x)
-        if (hull.get(x, y, z)) rmaxZ[z] = std::max(rmaxZ[z], std::hypot(x - cx, y - cy));
+  tbb::parallel_for(0, nz, [&](int z) {  // the farthest hull voxel of a row is its first or its last
+    for (int y = 0; y < ny; ++y) {
+      const std::uint64_t* h = hull.row(y, z);
+      int first = -1, last = -1;
+      for (int w = 0; w < W; ++w)
+        if (h[w]) {
+          if (first < 0) first = 64 * w + std::countr_zero(h[w]);
+          last = 64 * w + 63 - std::countl_zero(h[w]);
+        }
+      if (first >= 0) rmaxZ[z] = std::max({rmaxZ[z], std::hypot(first - cx, y - cy), std::hypot(last - cx, y - cy)});
+    }
   });
   const double rmax = *std::max_element(rmaxZ.begin(), rmaxZ.end()) + 0.5;
   const int span = zhi - zlo + 1;
@@ -64,16 +98,38 @@ PorosityResult porosity(const BitMask& solid, const BitMask& hull, const BitMask
   tbb::parallel_for(0, nz, [&](int z) {
     std::size_t* rh = &rhZ[std::size_t(z) * radialBins];
     std::size_t* rp = &rpZ[std::size_t(z) * radialBins];
-    for (int y = 0; y < g.dims[1]; ++y)
-      for (int x = 0; x < g.dims[0]; ++x) {
-        if (!hull.get(x, y, z)) continue;
-        const bool pore = !solid.get(x, y, z);
-        poreZ[z] += pore;
-        openZ[z] += pore && !probeClosed.get(x, y, z);
-        const int rb = std::min(radialBins - 1, int(std::hypot(x - cx, y - cy) / rmax * radialBins));
-        ++rh[rb];
-        rp[rb] += pore;
+    std::vector<std::uint64_t> pore(W);
+    std::vector<std::uint32_t> ph(W + 1), pp(W + 1);
+    for (int y = 0; y < ny; ++y) {
+      const std::uint64_t *h = hull.row(y, z), *s = solid.row(y, z), *c = probeClosed.row(y, z);
+      ph[0] = pp[0] = 0;
+      for (int w = 0; w < W; ++w) {
+        pore[w] = h[w] & ~s[w];
+        poreZ[z] += std::popcount(pore[w]);
+        openZ[z] += std::popcount(pore[w] & ~c[w]);
+        ph[w + 1] = ph[w] + std::popcount(h[w]);
+        pp[w + 1] = pp[w] + std::popcount(pore[w]);
       }
+      if (!ph[W]) continue;
+      // Voxels with bin < k: |x - cx| < a_k, a_k = sqrt(R_k^2 - dy^2), R_k = k rmax / bins.
+      const double dy2 = (y - cy) * (y - cy);
+      std::size_t belowH = 0, belowP = 0;
+      for (int k = 1; k <= radialBins; ++k) {
+        std::size_t inH = ph[W], inP = pp[W];  // k = bins: every voxel (the last bin takes the rest)
+        if (k < radialBins) {
+          const double R = k * rmax / radialBins, a2 = R * R - dy2;
+          inH = inP = 0;
+          if (a2 > 0) {
+            const double a = std::sqrt(a2);
+            // Integers x with |x - cx| < a, clipped to the row.
+            const int x0 = std::max(0, int(std::floor(cx - a)) + 1), x1 = std::min(nx, int(std::ceil(cx + a)));
+            if (x1 > x0) inH = rangeCount(h, ph.data(), x0, x1), inP = rangeCount(pore.data(), pp.data(), x0, x1);
+          }
+        }
+        rh[k - 1] += inH - belowH, rp[k - 1] += inP - belowP;
+        belowH = inH, belowP = inP;
+      }
+    }
   });
   std::vector<std::size_t> rh(radialBins, 0), rp(radialBins, 0), ah(axialBins, 0), ap(axialBins, 0);
   for (int z = 0; z < nz; ++z) {
