@@ -388,6 +388,77 @@ TEST(Scene, InvalidInputNamesTheField) {
   expectInputError(bad, "particles[0].velocity");
 }
 
+// Shrinkage to r/r0 = 0.6 (the char of Eq. 33-37), the shell first, the core later, as a
+// devolatilizing pellet: radii, bond radii and rest lengths lowered on the host every 100 steps
+// (Simulation::geometryChanged, as the coupled run does), contacts on, local damping. The shell's
+// bonds break under the mismatch; whatever breaks, no particle passes into another: the deepest
+// particle-particle overlap stays below 10 % of the radii sum, every position stays finite, and
+// the intact bonds end within 5 % of their shrunk rest length (the incremental shear and bending
+// loads built up by the mismatch stay in the bonds).
+TEST(StateChange, ShellFirstShrinkageToSixTenthsKeepsParticlesApart) {
+  Scene s = test::baseScene(1e-9);
+  BlockSpec block;
+  block.nx = block.ny = block.nz = 6;
+  block.spacing = 2.0 * test::kRadius;  // touching: the shell contracting onto the core meets it
+  addBondedBlock(s, block);
+  s.damping.kind = DampingKind::Local;
+  s.damping.coefficient = 0.2;
+  s.timestep.massScaling = 100;
+  s.timestep.allowAboveCritical = true;
+  s.timestep.dt = 0.5 * Simulation<double>(s).timestepEstimate().critical;
+  s.timestep.allowAboveCritical = false;
+  Simulation<double> sim(s);
+  State<double>& st = sim.state();
+  const std::size_t n = st.particles.size(), m = st.bonds.size();
+  Vec3d c{};
+  for (const auto& x : st.particles.position) c += x;
+  c = c * (1.0 / double(n));
+  double rmax = 0;
+  for (const auto& x : st.particles.position) rmax = std::max(rmax, norm(x - c));
+  const std::vector<double> r0(st.particles.radius), rb0(st.bonds.radius), l0(st.bonds.restLength);
+  std::vector<double> f(n, 1.0);
+  const int stages = 80;
+  for (int k = 1; k <= stages; ++k) {
+    const double t = double(k) / stages;
+    for (std::size_t p = 0; p < n; ++p) {  // the outer particles shrink first, all reach 0.6
+      const double depth = norm(st.particles.position[p] - c) / rmax;  // 0 centre .. 1 surface
+      const double start = 0.6 * (1 - depth);                           // when this particle starts
+      const double u = std::clamp((t - start) / 0.4, 0.0, 1.0);
+      f[p] = 1 - 0.4 * u;
+      st.particles.radius[p] = r0[p] * f[p];
+    }
+    for (std::size_t b = 0; b < m; ++b) {
+      const double g = 0.5 * (f[st.bonds.pair[b].i] + f[st.bonds.pair[b].j]);
+      st.bonds.radius[b] = rb0[b] * g;
+      st.bonds.restLength[b] = l0[b] * g;
+    }
+    sim.geometryChanged();
+    sim.run(100);
+  }
+  sim.run(2000);  // settle
+  double deepest = 0, worstBond = 0;
+  for (std::size_t p = 0; p < n; ++p) {
+    ASSERT_TRUE(std::isfinite(st.particles.position[p].x + st.particles.position[p].y + st.particles.position[p].z));
+    EXPECT_NEAR(st.particles.radius[p], 0.6 * r0[p], 1e-12);
+    for (std::size_t q = p + 1; q < n; ++q) {
+      const double sum = st.particles.radius[p] + st.particles.radius[q];
+      deepest = std::max(deepest, (sum - norm(st.particles.position[q] - st.particles.position[p])) / sum);
+    }
+  }
+  std::size_t intact = 0;
+  for (std::size_t b = 0; b < m; ++b) {
+    if (st.bonds.status[b] != kBondIntact) continue;
+    ++intact;
+    const double d = norm(st.particles.position[st.bonds.pair[b].j] - st.particles.position[st.bonds.pair[b].i]);
+    worstBond = std::max(worstBond, std::fabs(d / st.bonds.restLength[b] - 1));
+  }
+  std::printf("shrunk to 0.6: deepest overlap %.4f of the radii sum, %zu of %zu bonds intact, worst bond strain %.4f\n",
+              deepest, intact, m, worstBond);
+  EXPECT_LT(deepest, 0.1);
+  EXPECT_LT(worstBond, 0.05);  // the incremental shear and moments of the mismatch stay locked in
+  EXPECT_GT(intact, 0u);
+}
+
 TEST(StateChange, ShrinkingRestLengthPullsThePairTogether) {
   // What shrinkage (Eq. 36) will do: lower l_b during the run. The total-form normal force follows
   // at once; the pair oscillates about the new length (undamped), with an energy of
