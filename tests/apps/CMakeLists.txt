@@ -23,6 +23,14 @@ if(TARGET ct2bpm)
   set_tests_properties(Apps.run_demo_sample PROPERTIES LABELS apps TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "devol: +[0-9]+ history rows")
 endif()
+# docs/examples/generator.toml is the default generator configuration, key for key.
+if(TARGET ct2bpm)
+  add_test(NAME Apps.generator_example
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/generator_example.sh $<TARGET_FILE:ct2bpm> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/generator_example)
+  set_tests_properties(Apps.generator_example PROPERTIES LABELS "apps;structure" TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "identical to the default build")
+endif()
 # The compression test's hand-over of a results snapshot (bpm-run --structure r.h5:last).
 if(TARGET ct2bpm AND TARGET bpm-run)
   add_test(NAME Apps.compression_handover
