@@ -28,3 +28,11 @@ if(PELLETBPM_IMAGING AND TARGET pbpm_analysis AND TARGET pbpm_model_state)
   target_link_libraries(porecompare PRIVATE pbpm_analysis pbpm_model_state pbpm_report pbpm_structure_gen pelletbpm_imaging
                         CLI11::CLI11 nlohmann_json::nlohmann_json)
 endif()
+
+# pelletbpm: the study driver (docs/study.md): runs ct2bpm, bpm-run and porecompare stage by stage.
+find_package(tomlplusplus CONFIG QUIET)
+if(TARGET bpm-run AND TARGET porecompare AND tomlplusplus_FOUND)
+  add_executable(pelletbpm pelletbpm/main.cpp)
+  target_link_libraries(pelletbpm PRIVATE pelletbpm_common tomlplusplus::tomlplusplus CLI11::CLI11 TBB::tbb)
+  target_include_directories(pelletbpm PRIVATE ${PROJECT_SOURCE_DIR})
+endif()

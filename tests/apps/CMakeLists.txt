@@ -23,6 +23,13 @@ if(TARGET ct2bpm)
   set_tests_properties(Apps.run_demo_sample PROPERTIES LABELS apps TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "devol: +[0-9]+ history rows")
 endif()
+# The study driver: stages, content-hash skipping, dry run, interrupt and resume, bad study files.
+if(TARGET pelletbpm)
+  add_test(NAME Apps.pelletbpm
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pelletbpm.sh $<TARGET_FILE:pelletbpm> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/pelletbpm)
+  set_tests_properties(Apps.pelletbpm PROPERTIES LABELS apps TIMEOUT 300 PASS_REGULAR_EXPRESSION "all cases pass")
+endif()
 # docs/examples/generator.toml is the default generator configuration, key for key.
 if(TARGET ct2bpm)
   add_test(NAME Apps.generator_example
