@@ -33,6 +33,7 @@ endif()
 find_package(tomlplusplus CONFIG QUIET)
 if(TARGET bpm-run AND TARGET porecompare AND tomlplusplus_FOUND)
   add_executable(pelletbpm pelletbpm/main.cpp)
-  target_link_libraries(pelletbpm PRIVATE pelletbpm_common tomlplusplus::tomlplusplus CLI11::CLI11 TBB::tbb)
+  target_link_libraries(pelletbpm PRIVATE pelletbpm_common pbpm_report tomlplusplus::tomlplusplus CLI11::CLI11 TBB::tbb
+                        nlohmann_json::nlohmann_json)
   target_include_directories(pelletbpm PRIVATE ${PROJECT_SOURCE_DIR})
 endif()

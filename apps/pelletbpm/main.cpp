@@ -13,9 +13,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -24,7 +26,11 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "analysis/report.h"
 #include "apps/common/app_main.h"
+#include "common/atomic_file.h"
 #include "common/error.h"
 #include "common/sha256.h"
 
@@ -49,6 +55,7 @@ struct Stage {
   std::vector<std::size_t> after;   // stages it reads (their hashes are hashed)
   std::string hash;
   std::string output;               // the stage's main output file (relative to its folder)
+  std::string sceneText;            // run stages: the scene as run (the file, or with a sweep's keys)
 };
 
 std::string readText(const fs::path& p) {
@@ -154,6 +161,149 @@ int runIn(const fs::path& dir, const std::string& binDir, std::vector<std::strin
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
 }
 
+// A sweep table's value as TOML: integer, float, boolean or string.
+void setValue(toml::table& t, const std::string& dotted, const std::string& value, const std::string& where) {
+  toml::table* cur = &t;
+  std::string rest = dotted;
+  for (std::size_t dot; (dot = rest.find('.')) != std::string::npos; rest = rest.substr(dot + 1)) {
+    const std::string k = rest.substr(0, dot);
+    if (!(*cur)[k]) cur->insert(k, toml::table{});
+    cur = (*cur)[k].as_table();
+    if (!cur) throw InputError(where + ": '" + dotted + "': '" + k + "' is not a table");
+  }
+  char* end = nullptr;
+  const long long i = std::strtoll(value.c_str(), &end, 10);
+  if (!value.empty() && end && *end == 0) return (void)cur->insert_or_assign(rest, i);
+  const double d = std::strtod(value.c_str(), &end);
+  if (!value.empty() && end && *end == 0) return (void)cur->insert_or_assign(rest, d);
+  if (value == "true" || value == "false") return (void)cur->insert_or_assign(rest, value == "true");
+  cur->insert_or_assign(rest, value);
+}
+
+std::vector<std::string> csvFields(const std::string& line) {
+  std::vector<std::string> f;
+  std::string cur;
+  for (const char c : line + ",") {
+    if (c == ',') {
+      const auto b = cur.find_first_not_of(" \t\r"), e = cur.find_last_not_of(" \t\r");
+      f.push_back(b == std::string::npos ? std::string() : cur.substr(b, e - b + 1));
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  return f;
+}
+
+// --aggregate DIR: one row per task folder (task-*/task.json) with the sweep's values and each
+// stage's main numbers (comparisons' metrics.json, runs' last history row) -> DIR/aggregate.csv;
+// with --metric and --by, DIR/aggregate.svg: the metric's mean, min and max over the tasks that
+// share a value of --by (seeds, realizations). Returns the number of tasks.
+std::size_t aggregate(const fs::path& dir, const std::string& metric, const std::string& by) {
+  std::vector<fs::path> tasks;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_directory() && fs::is_regular_file(e.path() / "task.json")) tasks.push_back(e.path());
+  if (tasks.empty()) throw InputError("--aggregate '" + dir.string() + "': no task-*/task.json in it; expected the output folder of a sweep");
+  std::vector<std::map<std::string, std::string>> rows;
+  std::vector<std::string> columns = {"task", "task_id"};
+  const auto add = [&](std::map<std::string, std::string>& row, const std::string& k, const std::string& v) {
+    if (std::find(columns.begin(), columns.end(), k) == columns.end()) columns.push_back(k);
+    row[k] = v;
+  };
+  const auto num = [](const nlohmann::json& j) {
+    std::ostringstream o;
+    o.precision(10);
+    if (j.is_number()) o << j.get<double>();
+    else if (j.is_string()) return j.get<std::string>();
+    else return std::string();
+    return o.str();
+  };
+  for (const fs::path& task : tasks) {
+    std::map<std::string, std::string> row;
+    const nlohmann::json tj = nlohmann::json::parse(readText(task / "task.json"), nullptr, false);
+    if (tj.is_discarded()) throw InputError((task / "task.json").string() + ": not valid JSON");
+    add(row, "task", task.filename().string());
+    add(row, "task_id", num(tj["task_id"]));
+    for (const auto& [k, v] : tj["values"].items()) add(row, k, num(v));
+    std::vector<fs::path> stageDirs;
+    for (const auto& e : fs::directory_iterator(task))
+      if (e.is_directory()) stageDirs.push_back(e.path());
+    std::sort(stageDirs.begin(), stageDirs.end());
+    for (const fs::path& sd : stageDirs) {
+      const std::string n = sd.filename().string();
+      const auto cut = n.find('-', 3);  // NN-kind-name
+      if (n.size() < 4 || cut == std::string::npos) continue;
+      const std::string kind = n.substr(3, cut - 3), rn = n.substr(cut + 1);
+      if (kind == "compare" && fs::is_regular_file(sd / "metrics.json")) {
+        const nlohmann::json m = nlohmann::json::parse(readText(sd / "metrics.json"), nullptr, false);
+        if (m.is_discarded()) continue;
+        for (const char* k : {"porosity_ct", "porosity_model", "porosity_model_with_particle_porosity",
+                              "open_porosity_model", "dice_pores"})
+          if (m.contains(k)) add(row, rn + "." + k, num(m[k]));
+        if (m.contains("pore_sizes_model")) add(row, rn + ".pore_d50_model_m", num(m["pore_sizes_model"]["d50_m"]));
+        if (m.contains("compression"))
+          for (const char* k : {"peak_force_N", "peak_strain", "final_broken_fraction", "mean_broken_fraction_per_percent_strain"})
+            add(row, rn + "." + k, num(m["compression"][k]));
+      } else if (kind == "run" && fs::is_regular_file(sd / "results.history.csv")) {
+        std::ifstream h(sd / "results.history.csv");
+        std::string head, line, last;
+        std::getline(h, head);
+        while (std::getline(h, line))
+          if (!line.empty()) last = line;
+        const std::vector<std::string> names = csvFields(head), values = csvFields(last);
+        for (std::size_t c = 0; c < names.size() && c < values.size(); ++c) {
+          const std::string col = names[c].substr(0, names[c].find(" ["));
+          if (col == "time" || col == "mass_ratio" || col == "broken_bonds" || col == "fragments" ||
+              col == "largest_fragment_fraction" || col == "core_temperature")
+            add(row, rn + "." + col, values[c]);
+        }
+      }
+    }
+    rows.push_back(row);
+  }
+  std::sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) {
+    return std::strtol(a.at("task_id").c_str(), nullptr, 10) < std::strtol(b.at("task_id").c_str(), nullptr, 10);
+  });
+  {
+    AtomicOutput out(dir / "aggregate.csv");
+    {
+      std::ofstream f(out.tmp());
+      for (std::size_t c = 0; c < columns.size(); ++c) f << (c ? "," : "") << columns[c];
+      f << "\n";
+      for (const auto& r : rows) {
+        for (std::size_t c = 0; c < columns.size(); ++c) f << (c ? "," : "") << (r.count(columns[c]) ? r.at(columns[c]) : "");
+        f << "\n";
+      }
+      if (!f) throw InputError((dir / "aggregate.csv").string() + ": could not write");
+    }
+    out.commit();
+  }
+  if (!metric.empty() && !by.empty()) {
+    if (std::find(columns.begin(), columns.end(), metric) == columns.end() ||
+        std::find(columns.begin(), columns.end(), by) == columns.end())
+      throw InputError("--metric " + metric + " / --by " + by + ": not columns of aggregate.csv");
+    std::map<double, std::vector<double>> groups;
+    for (const auto& r : rows)
+      if (r.count(metric) && r.count(by) && !r.at(metric).empty())
+        groups[std::strtod(r.at(by).c_str(), nullptr)].push_back(std::strtod(r.at(metric).c_str(), nullptr));
+    report::Series mean{"mean", "#1f77b4", {}, {}}, lo{"min", "#aaaaaa", {}, {}}, hi{"max", "#aaaaaa", {}, {}};
+    for (const auto& [x, v] : groups) {
+      double sum = 0;
+      for (const double y : v) sum += y;
+      mean.x.push_back(x), mean.y.push_back(sum / double(v.size()));
+      lo.x.push_back(x), lo.y.push_back(*std::min_element(v.begin(), v.end()));
+      hi.x.push_back(x), hi.y.push_back(*std::max_element(v.begin(), v.end()));
+    }
+    AtomicOutput out(dir / "aggregate.svg");
+    {
+      std::ofstream f(out.tmp());
+      f << report::svgPlot({mean, lo, hi}, metric + " over the sweep (mean, min, max per " + by + ")", by, metric);
+    }
+    out.commit();
+  }
+  return rows.size();
+}
+
 }  // namespace
 }  // namespace pbpm
 
@@ -163,16 +313,32 @@ int main(int argc, char** argv) {
   cli.option_defaults()->always_capture_default();
   std::string study, out, binDir;
   bool dryRun = false, quiet = false;
-  cli.add_option("study", study, "study file (TOML; docs/study.md)")->required();
+  std::string sweep;
+  long taskId = -1;
+  std::string aggregateDir, metric, by;
+  cli.add_option("study", study, "study file (TOML; docs/study.md)");
+  cli.add_option("--aggregate", aggregateDir, "collect a sweep's tasks (the folder with task-*/) into aggregate.csv; runs nothing");
+  cli.add_option("--metric", metric, "with --aggregate: a column to plot (aggregate.svg), e.g. devol.mass_ratio");
+  cli.add_option("--by", by, "with --aggregate: the column it is plotted against, e.g. run.devol.thermal.bed_temperature");
   cli.add_option("--out", out, "output folder (default: the study's out, else out/<name>)");
   cli.add_option("--bin-dir", binDir, "folder of ct2bpm, bpm-run and porecompare (default: this program's)");
   cli.add_flag("--dry-run", dryRun, "print the stages, their state (up to date / to run / to resume) and commands; run nothing");
   cli.add_flag("-q,--quiet", quiet, "only errors");
+  cli.add_option("--sweep", sweep,
+                 "CSV table: a header of dotted keys (structure.seed, input.threshold, run.<name>.<scene key>) and one "
+                 "row per task; the task's row overrides the study, its outputs go to <out>/task-<hash of the resolved study>");
+  cli.add_option("--task-id", taskId, "with --sweep: the row (0 = the first data row; default $SLURM_ARRAY_TASK_ID)");
   int rc = kExitOk;
   if (!app::parseCommandLine(cli, argc, argv, rc)) return rc;
   return app::runProgram("pelletbpm", [&]() -> int {
     std::signal(SIGINT, forwardSignal);
     std::signal(SIGTERM, forwardSignal);
+    if (!aggregateDir.empty()) {
+      const std::size_t n = aggregate(aggregateDir, metric, by);
+      if (!quiet) std::printf("pelletbpm: %zu tasks -> %s/aggregate.csv\n", n, aggregateDir.c_str());
+      return kExitOk;
+    }
+    if (study.empty()) throw InputError("a study file is required (or --aggregate DIR)");
     if (!fs::is_regular_file(study)) throw InputError("study file '" + study + "' does not exist or is not a file");
     toml::table t;
     try {
@@ -194,7 +360,53 @@ int main(int argc, char** argv) {
           k != "compare")
         throw InputError(study + ": unknown key '" + std::string(k.str()) +
                          "'; expected name, out, [input], [structure], [[run]], [compare]");
-    const fs::path root = fs::absolute(out);
+    // A sweep task: its row of the table overrides keys of the study (and of its runs' scenes).
+    std::map<std::string, std::vector<std::pair<std::string, std::string>>> sceneOverrides;  // run -> (key, value)
+    std::string taskJson;
+    fs::path root = fs::absolute(out);
+    if (!sweep.empty()) {
+      if (taskId < 0) {
+        const char* env = std::getenv("SLURM_ARRAY_TASK_ID");
+        if (!env) throw InputError("--sweep " + sweep + ": expected --task-id N (or $SLURM_ARRAY_TASK_ID)");
+        taskId = std::strtol(env, nullptr, 10);
+      }
+      std::ifstream in(sweep);
+      if (!in) throw InputError("--sweep '" + sweep + "' cannot be read");
+      std::vector<std::vector<std::string>> rows;
+      for (std::string line; std::getline(in, line);)
+        if (line.find_first_not_of(" \t\r") != std::string::npos && line[0] != '#') rows.push_back(csvFields(line));
+      if (rows.size() < 2) throw InputError("--sweep " + sweep + ": expected a header of keys and at least one row");
+      if (taskId >= long(rows.size()) - 1)
+        throw InputError("--task-id " + std::to_string(taskId) + ": " + sweep + " has " + std::to_string(rows.size() - 1) +
+                         " rows (0 .. " + std::to_string(rows.size() - 2) + ")");
+      const auto& head = rows[0];
+      const auto& row = rows[std::size_t(taskId) + 1];
+      if (row.size() != head.size())
+        throw InputError(sweep + ": row " + std::to_string(taskId) + " has " + std::to_string(row.size()) +
+                         " fields; the header has " + std::to_string(head.size()));
+      std::ostringstream tj, canon;
+      tj << "{\n  \"task_id\": " << taskId << ",\n  \"sweep\": \"" << fs::absolute(sweep).string() << "\",\n  \"values\": {";
+      for (std::size_t c = 0; c < head.size(); ++c) {
+        const std::string& key = head[c];
+        if (key.rfind("run.", 0) == 0) {
+          const auto dot = key.find('.', 4);
+          if (dot == std::string::npos) throw InputError(sweep + ": column '" + key + "': expected run.<name>.<scene key>");
+          sceneOverrides[key.substr(4, dot - 4)].push_back({key.substr(dot + 1), row[c]});
+        } else if (key == "name" || key == "out") {
+          throw InputError(sweep + ": column '" + key + "': the name and out of a sweep are the study's");
+        } else {
+          setValue(t, key, row[c], sweep);
+        }
+        tj << (c ? ", " : "") << "\"" << key << "\": \"" << row[c] << "\"";
+        canon << key << "=" << row[c] << "\n";
+      }
+      tj << "}\n}\n";
+      taskJson = tj.str();
+      std::ostringstream st;
+      st << t;  // the resolved study
+      const std::string text = st.str() + "\n" + canon.str();
+      root /= "task-" + sha256Hex(text.data(), text.size()).substr(0, 12);
+    }
     std::vector<Stage> stages;
 
     // 1. The solid mask: from the phantom or the user's CT.
@@ -268,6 +480,9 @@ int main(int argc, char** argv) {
         const toml::table* r = n.as_table();
         const std::string where = study + ": run[" + std::to_string(k++) + "]";
         if (!r) throw InputError(where + ": expected a table");
+        for (const auto& [k, v] : *r)
+          if (k != "name" && k != "scene" && k != "from" && k != "options")
+            throw InputError(where + ": unknown key '" + std::string(k.str()) + "'; expected name, scene, from, options");
         const std::string rn = (*r)["name"].value_or(std::string()), scene = (*r)["scene"].value_or(std::string()),
                           from = (*r)["from"].value_or(std::string("structure"));
         if (rn.empty() || rn.find_first_of("/ ") != std::string::npos || runStage.count(rn))
@@ -288,20 +503,39 @@ int main(int argc, char** argv) {
           structure = "../" + stages[runStage[src]].name + "/results.h5:" + snap;
         }
         s.inputs.push_back(sp.string());
+        s.sceneText = readText(sp);
+        if (sceneOverrides.count(rn)) {  // the sweep's scene keys, written into the stage's scene.toml
+          toml::table sc;
+          try {
+            sc = toml::parse(s.sceneText, sp.string());
+          } catch (const toml::parse_error& e) {
+            throw InputError(sp.string() + ": not a valid TOML file: " + std::string(e.description()));
+          }
+          for (const auto& [key, value] : sceneOverrides[rn]) setValue(sc, key, value, sweep);
+          std::ostringstream o;
+          o << sc << "\n";
+          s.sceneText = o.str();
+          s.inputs.clear();  // hashed as the resolved text below
+          sceneOverrides.erase(rn);
+        }
         s.argv = {"bpm-run", "--force", "-q", "--scene", "scene.toml", "--structure", structure, "--out", "results.h5"};
         std::vector<std::string> extra;
         if (const toml::table* o = (*r)["options"].as_table()) tableOptions(*o, "", extra, where + ".options");
         s.argv.insert(s.argv.end(), extra.begin(), extra.end());
-        s.settings = joined(s.argv) + "\nscene " + sp.string();
+        s.settings = joined(s.argv) + "\nscene " + sp.string() + "\n" + s.sceneText;
         runStage[rn] = stages.size();
         runOrder.push_back(rn);
         stages.push_back(s);
       }
     }
+    if (!sceneOverrides.empty())
+      throw InputError(sweep + ": column run." + sceneOverrides.begin()->first + ".*: the study has no run of that name");
     // 4. The comparisons: porecompare of runs' results (default every run) against the mask.
     {
       std::vector<std::string> which;
       if (const toml::table* c = t["compare"].as_table()) {
+        for (const auto& [k, v] : *c)
+          if (k != "runs") throw InputError(study + ": [compare] unknown key '" + std::string(k.str()) + "'; expected runs");
         if (const toml::array* a = (*c)["runs"].as_array())
           for (const toml::node& n : *a) which.push_back(n.value_or(std::string()));
       } else {
@@ -324,6 +558,11 @@ int main(int argc, char** argv) {
       for (const std::size_t a : s.after) h += stages[a].name + " " + stages[a].hash + "\n";
       s.hash = sha256Hex(h.data(), h.size());
     }
+    if (!taskJson.empty() && !dryRun) {
+      fs::create_directories(root);
+      std::ofstream f(root / "task.json");
+      f << taskJson;
+    }
     // Plan and run.
     for (Stage& s : stages) {
       const fs::path dir = root / s.name;
@@ -340,7 +579,10 @@ int main(int argc, char** argv) {
         continue;
       }
       fs::create_directories(dir);
-      if (s.kind == "run") fs::copy_file(s.inputs[0], dir / "scene.toml", fs::copy_options::overwrite_existing);
+      if (s.kind == "run") {
+        std::ofstream f(dir / "scene.toml", std::ios::binary);
+        f << s.sceneText;
+      }
       std::vector<std::string> cmd = s.argv;
       if (resume)  // from the checkpoint (its stored scene) into a new file, which then takes the old one's place
         cmd = {"bpm-run", "--force", "-q", "--restart", "results.h5", "--out", "continued.h5"};

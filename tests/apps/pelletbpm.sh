@@ -49,6 +49,36 @@ grep -q "03-run-devol *resuming" "$dir/5.txt" || { echo "FAIL: not resumed"; cat
 "$pb" -q "$dir/study.toml" --out "$dir/b" || fail=1  # uninterrupted
 cmp -s <(tail -n +2 "$dir/a/03-run-devol/results.history.csv") <(tail -n +2 "$dir/b/03-run-devol/results.history.csv") ||
   { echo "FAIL: the resumed history differs from the uninterrupted one"; fail=1; }
+# A sweep: two tasks (seed and bed temperature), run locally two at a time, then aggregated.
+cat > "$dir/table.csv" <<CSV
+structure.seed, run.devol.thermal.bed_temperature
+1, 1073
+2, 1173
+CSV
+sed -i 's/^end_time = .*/end_time = 0.3/' "$dir/devol.toml"
+PELLETBPM=$pb JOBS=2 bash "$src/scripts/sweep-local.sh" "$dir/study.toml" "$dir/table.csv" "$dir/s" \
+  --metric devol.core_temperature --by run.devol.thermal.bed_temperature > "$dir/6.txt" 2>&1 || { echo "FAIL: sweep"; cat "$dir/6.txt"; fail=1; }
+python3 - "$dir" <<'PY' || fail=1
+import csv, glob, json, os, sys
+d = sys.argv[1]
+tasks = sorted(glob.glob(f"{d}/s/task-*/task.json"))
+assert len(tasks) == 2, tasks
+vals = [json.load(open(t))["values"] for t in tasks]
+assert sorted(v["structure.seed"] for v in vals) == ["1", "2"], vals
+for t in tasks:
+    v = json.load(open(t))["values"]
+    scene = open(os.path.join(os.path.dirname(t), "03-run-devol", "scene.toml")).read()
+    assert "bed_temperature = %s" % v["run.devol.thermal.bed_temperature"] in scene.replace(".0\n", "\n"), scene[:400]
+    cmd = json.load(open(os.path.join(os.path.dirname(t), "02-structure", "stage.json")))["command"]
+    assert "--seed %s" % v["structure.seed"] in cmd, cmd
+rows = list(csv.DictReader(open(f"{d}/s/aggregate.csv")))
+assert [r["task_id"] for r in rows] == ["0", "1"], rows
+assert all(float(r["devol.mass_ratio"]) > 0 for r in rows) and rows[0]["devol.porosity_model"], rows[0].keys()
+assert open(f"{d}/s/aggregate.svg").read().startswith("<svg")
+print("sweep: 2 tasks, aggregate columns", len(rows[0]))
+PY
+"$pb" "$dir/study.toml" --out "$dir/s" --sweep "$dir/table.csv" --task-id 1 | grep -c "up to date" | grep -qx 6 ||
+  { echo "FAIL: a finished sweep task is not up to date"; fail=1; }
 # Bad study files.
 bin=$pb
 # shellcheck source=tests/apps/expect2.sh
@@ -60,8 +90,13 @@ printf '[[run]]\nname = "r"\nscene = "nope.toml"\n' > "$dir/bad2.toml"
 expect2 "bad2.toml" "run[0]" "nope.toml" -- "$dir/bad2.toml" --out "$dir/x"
 printf '[[run]]\nname = "r"\nscene = "devol.toml"\nfrom = "q:last"\n' > "$dir/bad3.toml"
 expect2 "bad3.toml" "from = 'q:last'" -- "$dir/bad3.toml" --out "$dir/x"
+printf '[[run]]\nname = "r"\nscnee = "devol.toml"\n' > "$dir/bad5.toml"
+expect2 "bad5.toml" "scnee" -- "$dir/bad5.toml" --out "$dir/x"
 printf '[input]\nphantom = "huge"\n' > "$dir/bad4.toml"
 expect2 "bad4.toml" "phantom" -- "$dir/bad4.toml" --out "$dir/x"
+expect2 "--task-id 5" "2 rows" -- "$dir/study.toml" --out "$dir/x" --sweep "$dir/table.csv" --task-id 5
+printf 'run.nosuch.time.end_time\n1\n' > "$dir/badsweep.csv"
+expect2 "badsweep.csv" "nosuch" -- "$dir/study.toml" --out "$dir/x" --sweep "$dir/badsweep.csv" --task-id 0
 [ -e "$dir/x" ] && { echo "FAIL: a refused study left an output folder"; fail=1; }
 [ $fail -eq 0 ] && echo "pelletbpm: all cases pass"
 exit $fail
