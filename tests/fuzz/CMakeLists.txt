@@ -1,0 +1,9 @@
+# libFuzzer targets (clang only; scripts/fuzz.sh configures build/fuzz with clang, ASan and UBSan
+# and runs each for a bounded time on its corpus in tests/fuzz/corpus/<target>/).
+foreach(t scene structure)
+  add_executable(fuzz_${t} fuzz_${t}.cpp)
+  target_compile_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+endforeach()
+target_link_libraries(fuzz_scene PRIVATE pbpm_solver_io)
+target_link_libraries(fuzz_structure PRIVATE pbpm_structure_io)
