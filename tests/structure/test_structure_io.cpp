@@ -81,7 +81,7 @@ std::string slurp(const fs::path& p) {
 void expectSame(const Structure& a, const Structure& b) {
   // Bit-exact: compare the bytes, so that -0.0 vs 0.0 or a last-bit change would fail.
   auto same = [](const auto& x, const auto& y) {
-    return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+    return x.size() == y.size() && (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0);
   };
   EXPECT_TRUE(same(a.position, b.position));
   EXPECT_TRUE(same(a.radius, b.radius));
