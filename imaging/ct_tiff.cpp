@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <unordered_set>
 #include <sstream>
 
 #include "imaging/ct_headers.h"
@@ -47,8 +48,9 @@ TiffInfo scanTiff(const std::string& path) {
     fail(path, "is truncated or damaged: " + what + " of page " + std::to_string(info.pages + 1) +
                    " lies past the end of the file (" + std::to_string(fileSize) + " bytes)");
   };
+  std::unordered_set<std::uint64_t> seen;  // directory offsets: one seen twice is a loop
   for (std::uint64_t ifd = uint(&hdr[big ? 8 : 4], offBytes); ifd != 0; ++info.pages) {
-    if (info.pages > 10'000'000) fail(path, "has a loop in its page list; expected a valid TIFF");
+    if (!seen.insert(ifd).second) fail(path, "has a loop in its page list; expected a valid TIFF");
     const auto cnt = readAt(ifd, big ? 8 : 2);
     if (cnt.empty()) truncated("the directory");
     const std::uint64_t n = uint(cnt.data(), int(cnt.size()));

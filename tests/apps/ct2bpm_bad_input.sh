@@ -41,6 +41,11 @@ rm -f "$dir/keep.mha"
 # Parameters that ask for more than the machine has are refused with the estimate, before allocating.
 expect2 "below the voxel size" -- build --cylinder 1mm,1mm --radius 2um --out "$dir/s.h5"
 expect2 "this machine has" -- build --cylinder 20mm,40mm --out "$dir/s.h5"
+# A TIFF whose page list loops (found by scripts/fuzz.sh): refused at once (it took 15 s of
+# walking 10^7 pages before the directory offsets were remembered).
+start=$(date +%s)
+expect2 "tiff-page-loop.tif" "loop in its page list" -- mask --ct "$(dirname "$0")/../fuzz/findings/tiff-page-loop.tif" --out "$dir/m.vdb"
+[ $(( $(date +%s) - start )) -le 3 ] || { echo "FAIL: the looping TIFF took more than 3 s"; fail=1; }
 "$bin" mask --help > "$dir/help.txt" 2>&1 || { echo "FAIL: mask --help exit code"; fail=1; }
 grep -qF -- "--raw-header UINT=0" "$dir/help.txt" || { echo "FAIL: mask --help lacks its defaults"; fail=1; }
 if ls "$dir" | grep -q -e '\.tmp-' -e '^m\.vdb$' -e '^p\.mha$'; then echo "FAIL: partial output left: $(ls "$dir")"; fail=1; fi
