@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -111,6 +112,65 @@ TEST(TransportRun, TransportOnlyBlockConvertsShrinksAndRestartsBitwise) {
   const RunSummary c = run(text + "[time]\nend_time = 2.0\n", "only-c", "only-b");
   EXPECT_EQ(c.totalSteps, a.totalSteps);
   expectSameTransport("only-a", "only-c");
+}
+
+// The steepest gradient of the 1173 K runs, in its simplest form: a bonded chain of 30 particles
+// at 300 K whose first particle alone faces the 1173 K bed (h = 550 plus radiation: its neighbours
+// end up hundreds of kelvin apart). Heat only (no chemistry), at 0.9 x the explicit stability
+// limit: each step is a convex combination of the old temperatures and the bed's, so every
+// temperature stays within [300, 1173] K, never falls, and stays ordered along the chain (hotter
+// nearer the exposed end): the discrete maximum principle the step limit is chosen for.
+TEST(TransportRun, SteepGradientStaysBoundedAndMonotoneAtNineTenthsOfTheLimit) {
+  std::string text = R"(
+format_version = 1
+[physics]
+mechanics = false
+thermal = true
+[[particle_material]]
+name = "wood"
+)";
+  const int n = 30;
+  for (int k = 0; k < n; ++k) {
+    char b[200];
+    std::snprintf(b, sizeof b, "[[particle]]\nposition = [%.9g, 0.0, 0.0]\nradius = 130e-6\nexternal_area = %s\n",
+                  k * 262e-6, k == 0 ? "2.1e-7" : "0.0");
+    text += b;
+  }
+  for (int k = 0; k + 1 < n; ++k) text += "[[bond]]\nparticles = [" + std::to_string(k) + ", " + std::to_string(k + 1) + "]\nradius = 60e-6\n";
+  text += "[thermal]\ndt_fraction_of_limit = 0.9\nbed_temperature = 1173.0\nexternal_area = \"structure\"\n"
+          "[time]\nend_time = 3.0\n[output]\nsnapshot_every_steps = 1\nhistory_every_steps = 1\ncheckpoint_every_wall_seconds = 0.0\n";
+  const RunSummary r = run(text, "chain");
+  EXPECT_EQ(r.stopReason, "end_time");
+  test::H5File h((dir() / "chain.h5").string());
+  std::vector<double> prev(n, 300.0);
+  std::size_t snapshots = 0;
+  double firstGap = 0;
+  for (int s = 0;; ++s) {
+    char name[64];
+    std::snprintf(name, sizeof name, "/snapshots/%06d/particles/temperature", s);
+    std::vector<double> t;
+    try {
+      t = h.read(name);
+    } catch (const std::runtime_error&) {
+      break;
+    }
+    ASSERT_EQ(t.size(), std::size_t(n));
+    for (int k = 0; k < n; ++k) {
+      ASSERT_GE(t[k], 300.0 - 1e-9) << s << " " << k;
+      ASSERT_LE(t[k], 1173.0 + 1e-9) << s << " " << k;
+      ASSERT_GE(t[k], prev[k] - 1e-9) << "temperature fell at snapshot " << s << ", particle " << k;
+      if (k) {
+        ASSERT_LE(t[k], t[k - 1] + 1e-9) << "order broken at snapshot " << s << ", particle " << k;
+      }
+    }
+    firstGap = std::max(firstGap, t[0] - t[1]);
+    prev = t;
+    ++snapshots;
+  }
+  std::printf("chain: %zu snapshots, largest neighbour difference %.0f K, end %.0f .. %.0f K\n", snapshots, firstGap,
+              prev[n - 1], prev[0]);
+  EXPECT_GT(snapshots, 20u);  // every step (0.11 s each here)
+  EXPECT_GT(firstGap, 300.0);  // a steep front: neighbours hundreds of kelvin apart
 }
 
 // Halving the transport step changes the final mass ratio by < 0.1 % (the conversion issue's
