@@ -2,12 +2,12 @@
 # Builds the libFuzzer targets with clang + ASan + UBSan (build/fuzz; solver and structure readers,
 # no imaging/CUDA) and runs each for SECONDS (60) on a copy of its corpus in tests/fuzz/corpus/.
 # Findings (crash-*, leak-*, timeout-*, oom-* inputs) are left in build/fuzz/findings/<target>/;
-# exit 1 if any. Usage: scripts/fuzz.sh [target ...]   (default: scene structure ct_headers)
+# exit 1 if any. Usage: scripts/fuzz.sh [target ...]   (default: scene structure results ct_headers)
 set -uo pipefail
 cd "$(dirname "$0")/.."
 secs=${SECONDS_PER_TARGET:-60}
 targets=("$@")
-[ $# -eq 0 ] && targets=(scene structure ct_headers)
+[ $# -eq 0 ] && targets=(scene structure results ct_headers)
 cmake -S . -B build/fuzz -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
