@@ -10,6 +10,7 @@
 
 #include "solver/models/breakage.h"
 #include "solver/models/timestep.h"
+#include "solver/neighbor.h"
 
 namespace pbpm {
 
@@ -30,7 +31,7 @@ std::string TimestepEstimate::describe() const {
 namespace {
 // Per particle, the largest overlap (m) it has at the start with any other particle (bonded or
 // not: contacts act on both) and with any wall; and the largest delta / R* over its particle pairs.
-// Cells of the largest diameter, sorted keys, 27 neighbours each: O(N log N).
+// The overlapping pairs are the solver's own neighbour list at zero skin.
 template <class T>
 void initialOverlaps(const State<T>& s, std::vector<double>& pairOverlap, std::vector<double>& wallOverlap,
                      double& maxRatio) {
@@ -39,52 +40,25 @@ void initialOverlaps(const State<T>& s, std::vector<double>& pairOverlap, std::v
   pairOverlap.assign(n, 0.0);
   wallOverlap.assign(n, 0.0);
   maxRatio = 0;
-  double rmax = 0;
-  for (std::size_t k = 0; k < n; ++k)
-    if (p.active(k)) rmax = std::max(rmax, double(p.radius[k]));
-  if (!(rmax > 0)) return;
-  const double cell = 2 * rmax;
-  const auto coord = [&](double x) { return std::int64_t(std::floor(x / cell)); };
-  const auto key = [](std::int64_t i, std::int64_t j, std::int64_t l) {
-    return (std::uint64_t(i & 0x1fffff) << 42) | (std::uint64_t(j & 0x1fffff) << 21) | std::uint64_t(l & 0x1fffff);
-  };
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> order;
-  order.reserve(n);
+  NeighbourList<T> overlapping;
+  overlapping.build(n, p.position.data(), p.radius.data(), p.flags.data(), T(0));
+  for (const ParticlePair& q : overlapping.pairs()) {
+    const double ri = double(p.radius[q.i]), rj = double(p.radius[q.j]);
+    const double o = ri + rj - norm(vec3Cast<double>(p.position[q.j]) - vec3Cast<double>(p.position[q.i]));
+    if (!(o > 0)) continue;
+    pairOverlap[q.i] = std::max(pairOverlap[q.i], o);
+    pairOverlap[q.j] = std::max(pairOverlap[q.j], o);
+    maxRatio = std::max(maxRatio, o * (ri + rj) / (ri * rj));
+  }
   for (std::size_t k = 0; k < n; ++k) {
     if (!p.active(k)) continue;
-    const Vec3d x = vec3Cast<double>(p.position[k]);
-    order.push_back({key(coord(x.x), coord(x.y), coord(x.z)), std::uint32_t(k)});
-  }
-  std::sort(order.begin(), order.end());
-  std::vector<double> ratio(n, 0.0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order.size(), 512), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t e = r.begin(); e != r.end(); ++e) {
-      const std::uint32_t k = order[e].second;
-      const Vec3d x = vec3Cast<double>(p.position[k]);
-      const double rk = double(p.radius[k]);
-      const std::int64_t ci = coord(x.x), cj = coord(x.y), cl = coord(x.z);
-      for (int di = -1; di <= 1; ++di)
-        for (int dj = -1; dj <= 1; ++dj)
-          for (int dl = -1; dl <= 1; ++dl) {
-            const std::uint64_t want = key(ci + di, cj + dj, cl + dl);
-            auto it = std::lower_bound(order.begin(), order.end(), std::pair<std::uint64_t, std::uint32_t>{want, 0});
-            for (; it != order.end() && it->first == want; ++it) {
-              const std::uint32_t q = it->second;
-              if (q == k) continue;
-              const double rq = double(p.radius[q]);
-              const double o = rk + rq - norm(vec3Cast<double>(p.position[q]) - x);
-              if (o > pairOverlap[k]) pairOverlap[k] = o;
-              if (o > 0) ratio[k] = std::max(ratio[k], o * (rk + rq) / (rk * rq));
-            }
-          }
-      for (std::size_t w = 0; w < s.walls.size(); ++w) {
-        const WallPlane<T>& plane = s.walls.plane[w];
-        const double o = rk - dot(x - vec3Cast<double>(plane.point), vec3Cast<double>(plane.normal));
-        wallOverlap[k] = std::max(wallOverlap[k], o);
-      }
+    for (std::size_t w = 0; w < s.walls.size(); ++w) {
+      const WallPlane<T>& plane = s.walls.plane[w];
+      const double o = double(p.radius[k]) - dot(vec3Cast<double>(p.position[k]) - vec3Cast<double>(plane.point),
+                                                 vec3Cast<double>(plane.normal));
+      wallOverlap[k] = std::max(wallOverlap[k], o);
     }
-  });
-  for (const double v : ratio) maxRatio = std::max(maxRatio, v);
+  }
 }
 }  // namespace
 
