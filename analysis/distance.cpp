@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <cmath>
 
 #include <tbb/blocked_range.h>
@@ -33,37 +32,6 @@ std::vector<float> localThickness(const BitMask& m, const std::vector<float>& d2
   });
   return t;
 }
-
-namespace {
-// The smallest sub-grid holding every on-voxel of m (its own geometry if m is empty or fills it).
-GridGeometry boundingGrid(const BitMask& m) {
-  const GridGeometry& g = m.geom;
-  const int ny = g.dims[1], nz = g.dims[2], W = m.wordsPerRow;
-  int lo[3] = {g.dims[0], ny, nz}, hi[3] = {-1, -1, -1};
-  for (int z = 0; z < nz; ++z)
-    for (int y = 0; y < ny; ++y) {
-      const std::uint64_t* r = m.row(y, z);
-      for (int w = 0; w < W; ++w)
-        if (r[w]) {
-          lo[0] = std::min(lo[0], 64 * w + std::countr_zero(r[w]));
-          for (int v = W - 1; v >= w; --v)
-            if (r[v]) {
-              hi[0] = std::max(hi[0], 64 * v + 63 - std::countl_zero(r[v]));
-              break;
-            }
-          lo[1] = std::min(lo[1], y), hi[1] = std::max(hi[1], y), lo[2] = std::min(lo[2], z), hi[2] = std::max(hi[2], z);
-          break;
-        }
-    }
-  if (hi[0] < 0) return g;
-  GridGeometry b = g;
-  for (int a = 0; a < 3; ++a) {
-    b.dims[a] = hi[a] - lo[a] + 1;
-    b.origin[a] = g.origin[a] + lo[a] * g.voxel_size;
-  }
-  return b;
-}
-}  // namespace
 
 PoreSizes poreSizesOf(const BitMask& full, int bins) {
   // On the pores' bounding box: every voxel outside it is off, as the grid's outside counts, so the

@@ -80,13 +80,7 @@ PorosityResult porosity(const BitMask& solid, const BitMask& hull, const BitMask
   r.axisX = g.origin[0] + cx * g.voxel_size, r.axisY = g.origin[1] + cy * g.voxel_size;
   tbb::parallel_for(0, nz, [&](int z) {  // the farthest hull voxel of a row is its first or its last
     for (int y = 0; y < ny; ++y) {
-      const std::uint64_t* h = hull.row(y, z);
-      int first = -1, last = -1;
-      for (int w = 0; w < W; ++w)
-        if (h[w]) {
-          if (first < 0) first = 64 * w + std::countr_zero(h[w]);
-          last = 64 * w + 63 - std::countl_zero(h[w]);
-        }
+      const auto [first, last] = hull.rowSpan(y, z);
       if (first >= 0) rmaxZ[z] = std::max({rmaxZ[z], std::hypot(first - cx, y - cy), std::hypot(last - cx, y - cy)});
     }
   });

@@ -7,6 +7,7 @@
 // last word of a row are always zero (every operation keeps that invariant).
 #include <bit>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "imaging/volume.h"
@@ -49,6 +50,17 @@ struct BitMask {
     std::size_t n = 0;
     for (auto w : words) n += std::popcount(w);
     return n;
+  }
+  // x of the first and the last on-voxel of row (y, z); {-1, -1} for an empty row.
+  std::pair<int, int> rowSpan(int y, int z) const {
+    const std::uint64_t* r = row(y, z);
+    int first = -1, last = -1;
+    for (int w = 0; w < wordsPerRow; ++w)
+      if (r[w]) {
+        if (first < 0) first = 64 * w + std::countr_zero(r[w]);
+        last = 64 * w + 63 - std::countl_zero(r[w]);
+      }
+    return {first, last};
   }
 };
 

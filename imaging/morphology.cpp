@@ -265,6 +265,25 @@ BitMask crop(const BitMask& m, const GridGeometry& target) {
   return out;
 }
 
+GridGeometry boundingGrid(const BitMask& m) {
+  const GridGeometry& g = m.geom;
+  int lo[3] = {g.dims[0], g.dims[1], g.dims[2]}, hi[3] = {-1, -1, -1};
+  for (int z = 0; z < g.dims[2]; ++z)
+    for (int y = 0; y < g.dims[1]; ++y) {
+      const auto [first, last] = m.rowSpan(y, z);
+      if (first < 0) continue;
+      lo[0] = std::min(lo[0], first), hi[0] = std::max(hi[0], last);
+      lo[1] = std::min(lo[1], y), hi[1] = std::max(hi[1], y), lo[2] = std::min(lo[2], z), hi[2] = std::max(hi[2], z);
+    }
+  if (hi[0] < 0) return g;
+  GridGeometry b = g;
+  for (int a = 0; a < 3; ++a) {
+    b.dims[a] = hi[a] - lo[a] + 1;
+    b.origin[a] = g.origin[a] + lo[a] * g.voxel_size;
+  }
+  return b;
+}
+
 BitMask complement(const BitMask& m) {
   BitMask out(m.geom);
   const int nw = m.wordsPerRow;

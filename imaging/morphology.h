@@ -53,6 +53,8 @@ BitMask innerBoundary(const BitMask& m);
 // and the inverse (cropping back to the original geometry).
 BitMask pad(const BitMask& m, int margin);
 BitMask crop(const BitMask& m, const GridGeometry& target);
+// The smallest sub-grid of m's grid that holds every on-voxel (m's own geometry if m is empty).
+GridGeometry boundingGrid(const BitMask& m);
 
 // Bitwise helpers over masks of identical geometry.
 BitMask complement(const BitMask& m);

@@ -289,12 +289,7 @@ int main(int argc, char** argv) {
           D = parseLength(rawDiameter, "--raw-diameter");
           if (!(D > 0)) throw InputError("--raw-diameter: expected a positive length");
         } else {  // the CT hull's extent along x
-          int lo = g.dims[0], hi = -1;
-          for (int z = 0; z < g.dims[2]; ++z)
-            for (int y = 0; y < g.dims[1]; ++y)
-              for (int x = 0; x < g.dims[0]; ++x)
-                if (hull.get(x, y, z)) lo = std::min(lo, x), hi = std::max(hi, x);
-          D = hi >= lo ? (hi - lo + 1) * h : 0.0;
+          D = boundingGrid(hull).dims[0] * h;
         }
         CompressionHistory ch;
         ch.displacementA = H["wall0_displacement"];
