@@ -32,7 +32,7 @@ endif()
 # pelletbpm: the study driver (docs/study.md): runs ct2bpm, bpm-run and porecompare stage by stage.
 find_package(tomlplusplus CONFIG QUIET)
 if(TARGET bpm-run AND TARGET porecompare AND tomlplusplus_FOUND)
-  add_executable(pelletbpm pelletbpm/main.cpp)
+  add_executable(pelletbpm pelletbpm/main.cpp pelletbpm/stages.cpp pelletbpm/sweep.cpp)
   target_link_libraries(pelletbpm PRIVATE pelletbpm_common pbpm_report tomlplusplus::tomlplusplus CLI11::CLI11 TBB::tbb
                         nlohmann_json::nlohmann_json)
   target_include_directories(pelletbpm PRIVATE ${PROJECT_SOURCE_DIR})
