@@ -76,15 +76,26 @@ Fragments fragmentsOf(const Simulation<T>& sim, CoupledTransport<T>* coupled) {
 // The contact statistics of Sect. 3.4 (host state current): the fraction of active particles whose
 // particle-particle contact forces sum to at least `significant` N, and the mean number of broken
 // bonds of those particles and of the others (NaN for an empty group).
+// The particles' contact forces (solver/contact_forces.h) of the current step, computed once per step
+// for the history row and the snapshot that may both want them.
+struct ContactForceCache {
+  std::uint64_t step = std::numeric_limits<std::uint64_t>::max();
+  std::vector<double> force;
+  template <class T>
+  const std::vector<double>& at(const Simulation<T>& sim) {  // host state current
+    if (step != sim.stepCount()) force = particleContactForces(sim.state(), sim.tables()), step = sim.stepCount();
+    return force;
+  }
+};
+
 template <class T>
-std::array<double, 3> contactStats(const Simulation<T>& sim, double significant) {
+std::array<double, 3> contactStats(const Simulation<T>& sim, double significant, const std::vector<double>& f) {
   const State<T>& s = sim.state();
   const ParticleArrays<T>& p = s.particles;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::uint32_t> broken(p.size(), 0);
   for (std::size_t b = 0; b < s.bonds.size(); ++b)
     if (s.bonds.status[b] != kBondIntact) ++broken[s.bonds.pair[b].i], ++broken[s.bonds.pair[b].j];
-  const std::vector<double> f = sim.scene().contacts.enabled ? particleContactForces(s, sim.tables()) : std::vector<double>(p.size(), 0.0);
   double n[2] = {0, 0}, sum[2] = {0, 0};
   for (std::size_t k = 0; k < p.size(); ++k) {
     if (!p.active(k)) continue;
@@ -105,7 +116,8 @@ inline double significantContactForce(const RunConfig& cfg) {
 }
 
 template <class T>
-void record(HistoryTable& h, Simulation<T>& sim, bool elastic, CoupledTransport<T>* coupled, double significant) {
+void record(HistoryTable& h, Simulation<T>& sim, bool elastic, CoupledTransport<T>* coupled, double significant,
+            ContactForceCache& contacts) {
   sim.syncToHost();
   const StepStats& st = sim.lastStep();
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -138,7 +150,7 @@ void record(HistoryTable& h, Simulation<T>& sim, bool elastic, CoupledTransport<
     const Vec3d n{double(plane.normal.x), double(plane.normal.y), double(plane.normal.z)};
     row.push_back(dot(now - sim.scene().walls[w].point, n));
   }
-  const std::array<double, 3> cs = contactStats(sim, significant);
+  const std::array<double, 3> cs = contactStats(sim, significant, contacts.at(sim));
   row.insert(row.end(), cs.begin(), cs.end());
   if (coupled) coupled->appendRow(row);
   if (row.size() != h.columns.size()) throw std::logic_error("history row has the wrong number of columns");
@@ -255,15 +267,14 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   }
   CoupledTransport<T>* const ct = coupled ? &*coupled : nullptr;
   std::vector<double> fragmentField;  // the snapshot's per-particle fragment id (-1: removed)
-  std::vector<double> contactField;   // and its particle-particle contact force sum (N)
+  ContactForceCache contactForces;    // and its particle-particle contact force sum (N)
   const auto fields = [&] {
     std::vector<FieldRef> f = ct ? ct->snapshotFields() : std::vector<FieldRef>{};
     const Fragments fr = fragmentsOf(sim, ct);
     fragmentField.resize(fr.id.size());
     for (std::size_t k = 0; k < fr.id.size(); ++k) fragmentField[k] = fr.id[k] == kNoFragment ? -1.0 : double(fr.id[k]);
     f.push_back({"fragment", "1", &fragmentField});
-    contactField = particleContactForces(sim.state(), sim.tables());
-    f.push_back({"contact_force", "N", &contactField});
+    f.push_back({"contact_force", "N", &contactForces.at(sim)});
     return f;
   };
   const auto transportState = [&]() -> const TransportState* { return ct ? ct->state() : nullptr; };
@@ -305,7 +316,7 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
                       return n;
                     }());
   } else {
-    record(history, sim, elastic, ct, fSignificant);
+    record(history, sim, elastic, ct, fSignificant, contactForces);
     writer->snapshot(inDouble(sim.state(), buffer), fields());
   }
 
@@ -343,7 +354,7 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
     const std::uint64_t step = sim.stepCount();
     const double t = sim.time();
     if (!reason.empty() || due(out.historyEverySteps, out.historyEveryTime, step, t, tPrev))
-      record(history, sim, elastic, ct, fSignificant);
+      record(history, sim, elastic, ct, fSignificant, contactForces);
     if (!reason.empty() || due(out.snapshotEverySteps, out.snapshotEveryTime, step, t, tPrev)) {
       sim.syncToHost();
       writer->snapshot(inDouble(sim.state(), buffer), fields());
