@@ -1,7 +1,11 @@
 #include "common/atomic_file.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <system_error>
 
 #include "common/error.h"
@@ -23,9 +27,90 @@ AtomicOutput::~AtomicOutput() {
   }
 }
 
+namespace {
+
+[[noreturn]] void failWrite(const std::string& shownAs, const std::string& what, int err) {
+  throw OutputError(shownAs + ": cannot " + what + " (" + std::strerror(err) + ")");
+}
+
+// Closes fd; the close of a file on NFS may report a deferred write error.
+void closeChecked(int fd, const std::string& shownAs) {
+  if (::close(fd) != 0 && errno != EINTR) failWrite(shownAs, "close the file", errno);
+}
+
+}  // namespace
+
+void writeFileChecked(const std::filesystem::path& path, std::string_view bytes, const std::string& shownAs) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) failWrite(shownAs, "create '" + path.string() + "'", errno);
+  const char* p = bytes.data();
+  std::size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, std::min<std::size_t>(left, std::size_t(1) << 30));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : ENOSPC;
+      ::close(fd);
+      failWrite(shownAs, "write " + std::to_string(bytes.size()) + " bytes", err);
+    }
+    p += n;
+    left -= std::size_t(n);
+  }
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    failWrite(shownAs, "write the file to the disk (fsync)", err);
+  }
+  closeChecked(fd, shownAs);
+}
+
+void syncFile(const std::filesystem::path& path, const std::string& shownAs) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) failWrite(shownAs, "open '" + path.string() + "' to sync it", errno);
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    failWrite(shownAs, "write the file to the disk (fsync)", err);
+  }
+  closeChecked(fd, shownAs);
+}
+
+void AtomicOutput::write(std::string_view bytes) const { writeFileChecked(tmp_, bytes, target_.string()); }
+
 void AtomicOutput::commit() {
-  std::filesystem::rename(tmp_, target_);
+  syncFile(tmp_, target_.string());
+  std::error_code ec;
+  std::filesystem::rename(tmp_, target_, ec);
+  if (ec) throw OutputError(target_.string() + ": cannot rename the completed '" + tmp_.string() + "' to it (" + ec.message() + ")");
   committed_ = true;
+  // The rename itself is durable once the folder is synced (a crash after commit() keeps the file).
+  auto dir = target_.parent_path();
+  if (dir.empty()) dir = ".";
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd >= 0) {
+    ::fsync(fd);  // folders on some filesystems refuse fsync (EINVAL): the file is synced already
+    ::close(fd);
+  }
+}
+
+OutputFolder::OutputFolder(std::filesystem::path dir) : dir_(std::move(dir)) {
+  std::error_code ec;
+  if (std::filesystem::exists(dir_, ec)) return;
+  if (!std::filesystem::create_directories(dir_, ec) && ec)
+    throw OutputError(dir_.string() + ": cannot create the output folder (" + ec.message() + ")");
+  created_ = true;
+}
+
+OutputFolder::~OutputFolder() {
+  if (!created_ || keep_) return;
+  std::error_code ec;
+  if (std::filesystem::is_empty(dir_, ec) && !ec) std::filesystem::remove(dir_, ec);
+}
+
+void writeFileAtomically(const std::filesystem::path& path, std::string_view text) {
+  AtomicOutput out(path);
+  out.write(text);
+  out.commit();
 }
 
 namespace {

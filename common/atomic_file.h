@@ -3,6 +3,7 @@
 // (DESIGN.md, exit-code contract), so an interrupted or failed run leaves no half-written file.
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 namespace pbpm {
 
@@ -12,12 +13,40 @@ public:
   ~AtomicOutput();  // removes the temporary unless commit() was called
   const std::filesystem::path& tmp() const { return tmp_; }
   const std::filesystem::path& target() const { return target_; }
-  void commit();  // renames tmp -> target
+  // The whole content under tmp(): checked writes, then fsync (writeFileChecked).
+  void write(std::string_view bytes) const;
+  // fsync(tmp) -- a file another library wrote is on the disk or the error shows here -- then
+  // rename tmp -> target and fsync the folder. OutputError naming the target on any failure.
+  void commit();
 
 private:
   std::filesystem::path target_, tmp_;
   bool committed_ = false;
 };
+
+// An output folder made for a program's outputs: created (with its parents) if missing, and
+// removed again, when it was created here and is still empty, unless keep() was called (a failed
+// run leaves no empty folder behind).
+class OutputFolder {
+public:
+  explicit OutputFolder(std::filesystem::path dir);
+  ~OutputFolder();
+  OutputFolder(const OutputFolder&) = delete;
+  OutputFolder& operator=(const OutputFolder&) = delete;
+  void keep() { keep_ = true; }
+
+private:
+  std::filesystem::path dir_;
+  bool created_ = false, keep_ = false;
+};
+
+// Writes `bytes` to `path` (created or truncated) with checked write(2) calls and fsyncs it; any
+// failure (disk full: ENOSPC, EDQUOT, EIO) is an OutputError naming `shownAs` and the reason.
+void writeFileChecked(const std::filesystem::path& path, std::string_view bytes, const std::string& shownAs);
+// fsync of an existing file (OutputError naming `shownAs`).
+void syncFile(const std::filesystem::path& path, const std::string& shownAs);
+// AtomicOutput + write + commit: `text` is under `path` in full, or nothing is.
+void writeFileAtomically(const std::filesystem::path& path, std::string_view text);
 
 // Throws InputError naming `what` unless the parent folder of `p` exists and is writable, and `p`
 // is either absent or a regular file that may be replaced: an existing file only when overwriting

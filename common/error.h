@@ -15,6 +15,13 @@ public:
   using std::runtime_error::runtime_error;
 };
 
+// An output that cannot be written (disk full, quota, a read-only folder, an I/O error): also exit
+// code 2, the message names the path and the system's reason; nothing is left under the final name.
+class OutputError : public InputError {
+public:
+  using InputError::InputError;
+};
+
 // Exit codes of the DESIGN.md contract.
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitInternal = 1;

@@ -33,7 +33,7 @@ pbpm_imaging_lib(pbpm_voxelize SOURCES voxelize.cpp flux.cpp DEPS pbpm_imaging_b
 if(PELLETBPM_IMAGING)
   pbpm_imaging_lib(pbpm_vdb SOURCES vdb_io.cpp DEPS pbpm_imaging_base OpenVDB::openvdb)
   # owner-index and flux fields as VDB grids (voxelization core stays free of OpenVDB)
-  pbpm_imaging_lib(pbpm_voxelize_vdb SOURCES voxelize_vdb.cpp DEPS pbpm_voxelize OpenVDB::openvdb)
+  pbpm_imaging_lib(pbpm_voxelize_vdb SOURCES voxelize_vdb.cpp DEPS pbpm_voxelize pbpm_vdb OpenVDB::openvdb)
 endif()
 
 add_library(pelletbpm_imaging INTERFACE)

@@ -259,11 +259,9 @@ void writeMhd(const AnyVolume& v, const fs::path& target) {
   const fs::path rawTarget = target.parent_path() / (baseName(target) + ".raw");
   AtomicOutput raw(rawTarget), hdr(target);
   std::visit([&](const auto& x) {
-    std::ofstream o(raw.tmp(), std::ios::binary);
-    o.write(reinterpret_cast<const char*>(x.data.data()), std::streamsize(x.data.size() * sizeof(x.data[0])));
-    if (!o) throw InputError(rawTarget.string() + ": cannot write the voxel data (disk full?)");
+    raw.write({reinterpret_cast<const char*>(x.data.data()), x.data.size() * sizeof(x.data[0])});
   }, v);
-  std::ofstream o(hdr.tmp());
+  std::ostringstream o;
   o.precision(17);
   o << "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = "
     << (std::endian::native == std::endian::big ? "True" : "False")
@@ -271,8 +269,7 @@ void writeMhd(const AnyVolume& v, const fs::path& target) {
     << g.origin[1] * 1e3 << ' ' << g.origin[2] * 1e3 << "\nElementSpacing = " << g.voxel_size * 1e3 << ' '
     << g.voxel_size * 1e3 << ' ' << g.voxel_size * 1e3 << "\nDimSize = " << g.dims[0] << ' ' << g.dims[1] << ' '
     << g.dims[2] << "\nElementType = " << met[v.index()] << "\nElementDataFile = " << rawTarget.filename().string() << "\n";
-  o.close();
-  if (!o) throw InputError(target.string() + ": cannot write the header");
+  hdr.write(o.str());
   raw.commit();
   hdr.commit();
 }

@@ -522,6 +522,55 @@ AnyVolume loadVolume(const std::string& path, const LoadOptions& opt, Progress* 
   return v;
 }
 
+// ITK's MetaImage and NIfTI writers print a failed write (disk full) and return normally, leaving a
+// truncated file: the written file is checked before it is committed. MetaImage: the voxel bytes
+// after its header; .nii: the bytes after the 352-byte header; .nii.gz: the whole gzip stream
+// inflates, to its checksum, to header + voxels. (The NRRD and TIFF writers throw instead.)
+static void requireCompleteVolume(const fs::path& written, const std::string& ext, std::uintmax_t dataBytes,
+                           const std::string& target) {
+  const auto bad = [&](const std::string& why) {
+    throw OutputError(target + ": the written volume is incomplete (" + why +
+                      "): the disk is full or failed; nothing was written under this name");
+  };
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(written, ec);
+  if (ec) bad("cannot read its size: " + ec.message());
+  if (ext == ".mha") {
+    MetaHeader mh;
+    try {
+      mh = scanMetaHeader(written.string());
+    } catch (const InputError& e) {
+      bad(e.what());
+    }
+    if (mh.dataFile.empty() || mh.compressed || size < mh.dataOffset || size - mh.dataOffset < dataBytes)
+      bad(std::to_string(size) + " bytes, expected a header and " + std::to_string(dataBytes) + " voxel bytes");
+  } else if (ext == ".nii") {
+    if (size < 352 + dataBytes) bad(std::to_string(size) + " bytes, expected " + std::to_string(352 + dataBytes));
+  } else if (ext == ".nii.gz") {
+    std::ifstream in(written, std::ios::binary);
+    z_stream z{};
+    if (!in || inflateInit2(&z, 15 + 16) != Z_OK) bad("cannot be opened");
+    std::vector<unsigned char> buf(1 << 20), sink(1 << 20);
+    std::uintmax_t out = 0;
+    int rc = Z_OK;
+    while (rc == Z_OK) {
+      if (z.avail_in == 0) {
+        in.read(reinterpret_cast<char*>(buf.data()), std::streamsize(buf.size()));
+        z.avail_in = unsigned(in.gcount());
+        z.next_in = buf.data();
+        if (z.avail_in == 0) break;
+      }
+      z.next_out = sink.data();
+      z.avail_out = unsigned(sink.size());
+      rc = inflate(&z, Z_NO_FLUSH);
+      out += sink.size() - z.avail_out;
+    }
+    inflateEnd(&z);
+    if (rc != Z_STREAM_END) bad("its gzip stream ends early or fails its checksum after " + std::to_string(out) + " bytes");
+    if (out < 352 + dataBytes) bad("inflates to " + std::to_string(out) + " bytes, expected " + std::to_string(352 + dataBytes));
+  }
+}
+
 void writeVolume(const AnyVolume& v, const std::string& path) {
   const fs::path target(path);
   const std::string ext = extensionOf(target);
@@ -565,11 +614,16 @@ void writeVolume(const AnyVolume& v, const std::string& path) {
   try {
     io->SetFileName(itkName.string());
     io->Write(std::visit([](const auto& x) -> const void* { return x.data.data(); }, v));
+    requireCompleteVolume(itkName, ext, std::uintmax_t(g.count()) * voxelBytes(v), path);
     if (itkName != out.tmp()) fs::rename(itkName, out.tmp());
   } catch (const itk::ExceptionObject& e) {
     std::error_code ec;
     fs::remove(itkName, ec);
-    throw InputError(path + ": cannot write the volume (" + itkMessage(e) + ")");
+    throw OutputError(path + ": cannot write the volume (" + itkMessage(e) + ")");
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(itkName, ec);
+    throw;
   }
   out.commit();
 }

@@ -1,9 +1,14 @@
 #include "imaging/vdb_io.h"
+#include "imaging/vdb_write.h"
 
+#include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
 #include <cmath>
 #include <tuple>
 #include <filesystem>
@@ -195,11 +200,27 @@ void writeMasksVdb(const std::string& path, const std::vector<NamedMask>& masks,
   meta.insertMeta("creator", openvdb::StringMetadata("PelletBPM"));
   for (const auto& [k, v] : opt.meta) meta.insertMeta(k, openvdb::StringMetadata(v));
   AtomicOutput out(path);
-  openvdb::io::File file(out.tmp().string());
-  file.setCompression(openvdb::io::COMPRESS_BLOSC);
-  file.write(grids, meta);
-  file.close();
+  writeVdbChecked(out.tmp().string(), openvdb::GridCPtrVec(grids.begin(), grids.end()), meta, path);
   out.commit();
+}
+
+void writeVdbChecked(const std::string& written, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta,
+                     const std::string& target) {
+  initVdb();
+  errno = 0;
+  std::ofstream os(written, std::ios::binary | std::ios::trunc);
+  if (!os) throw OutputError(target + ": cannot create '" + written + "' (" + std::strerror(errno) + ")");
+  {
+    openvdb::io::Stream archive(os);
+    archive.setCompression(openvdb::io::COMPRESS_BLOSC);
+    archive.write(grids, meta);
+  }
+  os.flush();
+  const int err = errno;
+  os.close();
+  if (!os)
+    throw OutputError(target + ": cannot write the grids (" + std::string(err ? std::strerror(err) : "write failed") +
+                      "); nothing was written under this name");
 }
 
 BitMask readMaskVdb(const std::string& path, const std::string& name) {

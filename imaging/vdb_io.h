@@ -35,6 +35,7 @@ void writeMasksVdb(const std::string& path, const std::vector<NamedMask>& masks,
 // or an empty grid.
 BitMask readMaskVdb(const std::string& path, const std::string& grid = "");
 
+
 // File-level metadata and the grid names of a .vdb file.
 std::map<std::string, std::string> readVdbMetadata(const std::string& path);
 std::vector<std::string> vdbGridNames(const std::string& path);

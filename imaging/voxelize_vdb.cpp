@@ -14,6 +14,7 @@
 #include "common/error.h"
 #include "common/progress.h"
 #include "imaging/flux.h"
+#include "imaging/vdb_write.h"
 #include "imaging/voxelize.h"
 
 namespace pbpm {
@@ -228,9 +229,7 @@ void writeVoxelGrids(const std::filesystem::path& path, const VoxelGrids& grids)
   if (grids.flux) v.push_back(grids.flux);
   if (v.empty()) throw InputError("writeVoxelGrids '" + path.string() + "': no grids were built");
   AtomicOutput out(path);
-  openvdb::io::File file(out.tmp().string());
-  file.write(v);
-  file.close();
+  writeVdbChecked(out.tmp().string(), v, openvdb::MetaMap(), path.string());
   out.commit();
 }
 

@@ -38,7 +38,9 @@ private:
   herr_t (*close_)(hid_t) = nullptr;
 };
 
-// Errors are reported through hdf5Error(), not printed by HDF5's automatic handler.
+// Errors are reported through hdf5Error(), not printed by HDF5's automatic handler. (A file whose
+// close failed on a full disk stays in HDF5's table and crashes its exit handler: the programs
+// leave without exit handlers after an OutputError, app::runProgram.)
 inline void silenceHdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
 // The description of the innermost error on HDF5's default stack (then cleared).
@@ -52,6 +54,12 @@ inline std::string hdf5Error() {
       },
       &text);
   H5Eclear2(H5E_DEFAULT);
+  // A failed write(2) reads "file write failed: time = ..., errno = 28, error message = 'No space
+  // left on device', ...": the system's reason is the part worth showing.
+  const std::string key = "error message = '";
+  if (const auto a = text.find(key); a != std::string::npos)
+    if (const auto b = text.find('\'', a + key.size()); b != std::string::npos)
+      return text.substr(a + key.size(), b - a - key.size());
   return text.empty() ? "unknown HDF5 error" : text;
 }
 

@@ -66,9 +66,10 @@ using h5::Hid;
 using h5::hdf5Error;
 using h5::silenceHdf5;
 
-// Writing: an HDF5 failure is an internal/environment failure (exit code 1), not bad input.
+// Writing: an HDF5 failure is an output that cannot be written (disk full, quota, I/O error): exit
+// code 2 with the path and the system's reason.
 hid_t wcheck(hid_t r, const std::string& where, const std::string& what) {
-  if (r < 0) throw std::runtime_error(where + ": HDF5 failed to " + what + ": " + hdf5Error());
+  if (r < 0) throw OutputError(where + ": HDF5 failed to " + what + " (" + hdf5Error() + ")");
   return r;
 }
 
@@ -383,12 +384,7 @@ void writeStructure(const Structure& s, const std::string& path) {
   AtomicOutput h5(target);
   writeHdf5(s, h5.tmp(), path);
   AtomicOutput xdmf(sidecar);
-  {
-    std::ofstream out(xdmf.tmp(), std::ios::binary);
-    out << structureXdmf(s, target.filename().string());
-    out.close();
-    if (!out) throw std::runtime_error(sidecar.string() + ": cannot write the XDMF sidecar");
-  }
+  xdmf.write(structureXdmf(s, target.filename().string()));
   h5.commit();
   xdmf.commit();
 }

@@ -7,6 +7,7 @@
 #include <tbb/global_control.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <memory>
 
@@ -48,6 +49,13 @@ int runProgram(const char* program, F&& body) {
   Progress::installSignalHandlers();
   try {
     return body();
+  } catch (const OutputError& e) {
+    // An output that could not be written (disk full): the temporaries are gone (unwinding removed
+    // them). Exit without the exit handlers: HDF5's (registered by its C++ library before main)
+    // flushes files still open and crashes (SIGSEGV in H5F__close_cb) on one whose close failed.
+    std::fprintf(stderr, "%s: error: %s\n", program, e.what());
+    std::fflush(nullptr);
+    std::_Exit(kExitBadInput);
   } catch (const InputError& e) {
     std::fprintf(stderr, "%s: error: %s\n", program, e.what());
     return kExitBadInput;

@@ -284,8 +284,7 @@ int main(int argc, char** argv) {
     }
     if (!taskJson.empty() && !dryRun) {
       fs::create_directories(root);
-      std::ofstream f(root / "task.json");
-      f << taskJson;
+      writeFileAtomically(root / "task.json", taskJson);
     }
     // Plan and run.
     for (Stage& s : stages) {
@@ -303,10 +302,7 @@ int main(int argc, char** argv) {
         continue;
       }
       fs::create_directories(dir);
-      if (s.kind == "run") {
-        std::ofstream f(dir / "scene.toml", std::ios::binary);
-        f << s.sceneText;
-      }
+      if (s.kind == "run") writeFileAtomically(dir / "scene.toml", s.sceneText);
       std::vector<std::string> cmd = s.argv;
       if (resume)  // from the checkpoint (its stored scene) into a new file, which then takes the old one's place
         cmd = {"bpm-run", "--force", "-q", "--restart", "results.h5", "--out", "continued.h5"};

@@ -14,6 +14,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/atomic_file.h"
+
 namespace fs = std::filesystem;
 
 namespace pbpm::study {
@@ -52,7 +54,7 @@ void writeStageRecord(const fs::path& dir, const Stage& s, const std::string& st
   const nlohmann::json j = {{"stage", s.name},   {"kind", s.kind},     {"state", state},
                             {"hash", s.hash},    {"output", s.output}, {"command", binDir + "/" + joined(s.argv)},
                             {"inputs", s.inputs}, {"settings", s.settings}};
-  std::ofstream(dir / "stage.json") << j.dump(2) << "\n";
+  writeFileAtomically(dir / "stage.json", j.dump(2) + "\n");
 }
 
 std::pair<std::string, std::string> stageRecord(const fs::path& dir) {

@@ -161,18 +161,14 @@ std::size_t aggregate(const fs::path& dir, const std::string& metric, const std:
     return std::strtol(a.at("task_id").c_str(), nullptr, 10) < std::strtol(b.at("task_id").c_str(), nullptr, 10);
   });
   {
-    AtomicOutput out(dir / "aggregate.csv");
-    {
-      std::ofstream f(out.tmp());
-      for (std::size_t c = 0; c < columns.size(); ++c) f << (c ? "," : "") << columns[c];
+    std::ostringstream f;
+    for (std::size_t c = 0; c < columns.size(); ++c) f << (c ? "," : "") << columns[c];
+    f << "\n";
+    for (const auto& r : rows) {
+      for (std::size_t c = 0; c < columns.size(); ++c) f << (c ? "," : "") << (r.count(columns[c]) ? r.at(columns[c]) : "");
       f << "\n";
-      for (const auto& r : rows) {
-        for (std::size_t c = 0; c < columns.size(); ++c) f << (c ? "," : "") << (r.count(columns[c]) ? r.at(columns[c]) : "");
-        f << "\n";
-      }
-      if (!f) throw InputError((dir / "aggregate.csv").string() + ": could not write");
     }
-    out.commit();
+    writeFileAtomically(dir / "aggregate.csv", f.str());
   }
   if (!metric.empty() && !by.empty()) {
     if (std::find(columns.begin(), columns.end(), metric) == columns.end() ||
@@ -190,12 +186,8 @@ std::size_t aggregate(const fs::path& dir, const std::string& metric, const std:
       lo.x.push_back(x), lo.y.push_back(*std::min_element(v.begin(), v.end()));
       hi.x.push_back(x), hi.y.push_back(*std::max_element(v.begin(), v.end()));
     }
-    AtomicOutput out(dir / "aggregate.svg");
-    {
-      std::ofstream f(out.tmp());
-      f << report::svgPlot({mean, lo, hi}, metric + " over the sweep (mean, min, max per " + by + ")", by, metric);
-    }
-    out.commit();
+    writeFileAtomically(dir / "aggregate.svg",
+                        report::svgPlot({mean, lo, hi}, metric + " over the sweep (mean, min, max per " + by + ")", by, metric));
   }
   return rows.size();
 }

@@ -157,7 +157,7 @@ int main(int argc, char** argv) {
     const std::filesystem::path dir(out);
     if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
       throw InputError("--out '" + out + "': exists and is not a folder");
-    std::filesystem::create_directories(dir);
+    OutputFolder folder(dir);  // removed again if the run fails before writing into it
     for (const char* f : {"metrics.json", "report.html", "force_displacement.csv"})
       requireWritableParent(dir / f, "--out");
 
@@ -321,19 +321,14 @@ int main(int argc, char** argv) {
         cj["broken_bonds_ratio_contact_to_other"] = c.brokenRatioContactToOther;
         cj["csv"] = "force_displacement.csv";
         j["compression"] = cj;
-        AtomicOutput csv(dir / "force_displacement.csv");
-        {
-          std::ofstream f(csv.tmp());
-          f << "strain,platen_displacement_m,force_N,broken_fraction,contact_particle_fraction\n";
-          char line[200];
-          for (std::size_t k = 0; k < c.strain.size(); ++k) {
-            std::snprintf(line, sizeof line, "%.9g,%.9g,%.9g,%.9g,%.9g\n", c.strain[k], c.strain[k] * D, c.force[k],
-                          c.brokenFraction[k], c.contactFraction[k]);
-            f << line;
-          }
-          if (!f) throw InputError((dir / "force_displacement.csv").string() + ": could not write");
+        std::string text = "strain,platen_displacement_m,force_N,broken_fraction,contact_particle_fraction\n";
+        char line[200];
+        for (std::size_t k = 0; k < c.strain.size(); ++k) {
+          std::snprintf(line, sizeof line, "%.9g,%.9g,%.9g,%.9g,%.9g\n", c.strain[k], c.strain[k] * D, c.force[k],
+                        c.brokenFraction[k], c.contactFraction[k]);
+          text += line;
         }
-        csv.commit();
+        writeFileAtomically(dir / "force_displacement.csv", text);
       }
     }
     app::emitReport(j, (dir / "metrics.json").string());
@@ -431,13 +426,8 @@ int main(int argc, char** argv) {
                               "particles with a significant particle-particle force", "strain", "fraction");
     }
     html << "</body></html>\n";
-    AtomicOutput rep(dir / "report.html");
-    {
-      std::ofstream f(rep.tmp());
-      f << html.str();
-      if (!f) throw InputError((dir / "report.html").string() + ": could not write the report");
-    }
-    rep.commit();
+    writeFileAtomically(dir / "report.html", html.str());
+    folder.keep();
     return kExitOk;
   });
 }

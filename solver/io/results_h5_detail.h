@@ -26,9 +26,10 @@ using h5::Hid;
 using h5::hdf5Error;
 using h5::silenceHdf5;
 
-// Writing failures are internal/environment failures (exit 1).
+// A failed write is an output that cannot be written (disk full, quota, I/O error): exit 2, with
+// the system's reason (runScene names the file).
 inline hid_t wcheck(hid_t r, const std::string& what) {
-  if (r < 0) throw std::runtime_error("results.h5: HDF5 failed to " + what + ": " + hdf5Error());
+  if (r < 0) throw OutputError("HDF5 failed to " + what + " (" + hdf5Error() + ")");
   return r;
 }
 

@@ -523,10 +523,17 @@ RunSummary runScene(const RunOptions& opt) {
                          "[stop] and [output]");
     }
   }
-  if (cfg.scene.thermal.thermal && !cfg.scene.thermal.mechanics) return runTransport(opt, cfg, cp);
-  const std::string precision = cp ? cp->precision : opt.precision.empty() ? "double" : opt.precision;
-  if (precision == "float") return runWith<float>(opt, cfg, cp, precision, opt.backendFloat);
-  return runWith<double>(opt, cfg, cp, precision, opt.backend);
+  // A results file that cannot be written (disk full): exit 2 naming --out; its temporary is removed.
+  try {
+    if (cfg.scene.thermal.thermal && !cfg.scene.thermal.mechanics) return runTransport(opt, cfg, cp);
+    const std::string precision = cp ? cp->precision : opt.precision.empty() ? "double" : opt.precision;
+    if (precision == "float") return runWith<float>(opt, cfg, cp, precision, opt.backendFloat);
+    return runWith<double>(opt, cfg, cp, precision, opt.backend);
+  } catch (const OutputError& e) {
+    const std::string what = e.what();
+    if (what.starts_with(opt.out)) throw;
+    throw OutputError("--out '" + opt.out + "': " + what);
+  }
 }
 
 }  // namespace pbpm

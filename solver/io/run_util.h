@@ -16,18 +16,9 @@
 namespace pbpm::runutil {
 
 // The text written in full under the temporary name of `out` (committed by the caller).
-inline void writeTmp(const AtomicOutput& out, const std::string& text) {
-  std::ofstream f(out.tmp(), std::ios::binary);
-  f << text;
-  f.close();
-  if (!f) throw std::runtime_error(out.target().string() + ": write failed");
-}
+inline void writeTmp(const AtomicOutput& out, const std::string& text) { out.write(text); }
 
-inline void writeText(const std::filesystem::path& path, const std::string& text) {
-  AtomicOutput out(path);
-  writeTmp(out, text);
-  out.commit();
-}
+inline void writeText(const std::filesystem::path& path, const std::string& text) { writeFileAtomically(path, text); }
 
 // Interval due: step multiple, or the time crossed a multiple of the interval in the last step.
 inline bool due(std::uint64_t everySteps, double everyTime, std::uint64_t step, double t, double tPrev) {

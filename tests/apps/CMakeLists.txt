@@ -63,4 +63,9 @@ if(TARGET porecompare AND TARGET bpm-run)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/porecompare.sh $<TARGET_FILE:ct2bpm> $<TARGET_FILE:bpm-run>
                    $<TARGET_FILE:porecompare> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/porecompare)
   set_tests_properties(Apps.porecompare PROPERTIES LABELS "apps;analysis" TIMEOUT 300)
+  # every program's outputs on a full disk (a file-size limit): exit 2, nothing left behind
+  add_test(NAME Apps.full_disk
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/full_disk.sh $<TARGET_FILE:ct2bpm> $<TARGET_FILE:bpm-run>
+                   $<TARGET_FILE:porecompare> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/full_disk)
+  set_tests_properties(Apps.full_disk PROPERTIES LABELS apps TIMEOUT 300)
 endif()
