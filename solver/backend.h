@@ -72,6 +72,13 @@ public:
   // grew (shrinkage), so the neighbour list stays valid; prime() follows.
   virtual void syncGeometryToHost() { syncToHost(); }
   virtual void geometryChanged() { stateChanged(); }
+  // A continued run (Simulation::restore): after prime() and syncToHost(), the host put the
+  // checkpoint's forces, torques, bond springs and status, wall and contact histories back into
+  // State (the priming pass re-evaluated them at dt = 0 and rounded them differently); make the
+  // backend's copies those, so the next step is the one the uninterrupted run did. The contact
+  // history is State::contacts as syncToHost() left it (the backend's own list), values replaced.
+  // A no-op for a backend that works on the host state (CPU).
+  virtual void loadsRestored() {}
 };
 
 }  // namespace pbpm

@@ -195,26 +195,26 @@ void Simulation<T>::restore(const State<T>& saved, const RunLog& log) {
   state_ = saved;
   backend_->stateChanged();
   backend_->prime(stats_);
-  if (std::string(backend_->name()) == "cpu") {
-    // The priming pass rotated and re-scaled the springs at dt = 0: put the saved values back.
-    ParticleArrays<T>& q = state_.particles;
-    q.force = p.force;
-    q.torque = p.torque;
-    BondArrays<T>& c = state_.bonds;
-    c.shearForce = b.shearForce;
-    c.bendingMoment = b.bendingMoment;
-    c.torsionMoment = b.torsionMoment;
-    c.status = b.status;
-    state_.wallShear = saved.wallShear;
-    // The rebuilt list holds every pair of the saved one that can touch; carry its history by key
-    // (pairs new to the list are not in contact: zero).
-    ContactHistory<T>& h = state_.contacts;
-    const ContactHistory<T>& hs = saved.contacts;
-    for (std::size_t k = 0; k < h.size(); ++k) {
-      const auto it = std::lower_bound(hs.pair.begin(), hs.pair.end(), h.pair[k]);
-      h.shear[k] = (it != hs.pair.end() && *it == h.pair[k]) ? hs.shear[it - hs.pair.begin()] : Vec3<T>{T(0), T(0), T(0)};
-    }
+  backend_->syncToHost();  // the backend's rebuilt contact list (CPU: already the host's)
+  // The priming pass rotated and re-scaled the springs at dt = 0: put the saved values back.
+  ParticleArrays<T>& q = state_.particles;
+  q.force = p.force;
+  q.torque = p.torque;
+  BondArrays<T>& c = state_.bonds;
+  c.shearForce = b.shearForce;
+  c.bendingMoment = b.bendingMoment;
+  c.torsionMoment = b.torsionMoment;
+  c.status = b.status;
+  state_.wallShear = saved.wallShear;
+  // The rebuilt list holds every pair of the saved one that can touch; carry its history by key
+  // (pairs new to the list are not in contact: zero).
+  ContactHistory<T>& h = state_.contacts;
+  const ContactHistory<T>& hs = saved.contacts;
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    const auto it = std::lower_bound(hs.pair.begin(), hs.pair.end(), h.pair[k]);
+    h.shear[k] = (it != hs.pair.end() && *it == h.pair[k]) ? hs.shear[it - hs.pair.begin()] : Vec3<T>{T(0), T(0), T(0)};
   }
+  backend_->loadsRestored();
   broken_ = log.broken;
   removed_ = log.removed;
   energyBudget_ = log.energyBudget;

@@ -104,12 +104,12 @@ public:
 
   // Continue a run: replaces the state by a checkpointed one (same particles, bonds and walls as
   // this scene; InputError naming `where` otherwise) and the event logs and energy watch by the
-  // saved ones. On the CPU backend the next step is then bit-for-bit the step the uninterrupted run
-  // did: the neighbour list is rebuilt from the saved positions (listed pairs that are not in
-  // contact carry no force and zero history), and the forces, torques and every spring history
-  // are put back exactly as saved after the priming force pass (which re-evaluates them at dt = 0
-  // and would round them differently). On other backends the saved state is uploaded and primed
-  // (the continuation agrees to rounding).
+  // saved ones. The next step is then bit-for-bit the step the uninterrupted run did, on the CPU
+  // and the CUDA backend: the neighbour list is rebuilt from the saved positions (listed pairs
+  // that are not in contact carry no force and zero history, and both backends sum a particle's
+  // pairs in key order), and the forces, torques and every spring history are put back exactly as
+  // saved after the priming force pass (which re-evaluates them at dt = 0 and would round them
+  // differently; Backend::loadsRestored).
   void restore(const State<T>& saved, const RunLog& log);
   RunLog runLog() const { return {broken_, removed_, energyBudget_}; }
   // Set once the total energy first exceeded blowup.energyWarnRatio x what the system can have

@@ -62,6 +62,7 @@ public:
   void syncToHost() override;
   void syncGeometryToHost() override;
   void geometryChanged() override;
+  void loadsRestored() override;
 
   CudaBackendInfo info() const { return {nl_.builds(), nl_.pairCount(), nl_.cellCount(), syncs_}; }
 
@@ -281,6 +282,27 @@ void CudaBackend<T>::geometryChanged() {
   radius_.upload(s_.particles.radius, stream_);
   bRadius_.upload(s_.bonds.radius, stream_);
   bRest_.upload(s_.bonds.restLength, stream_);
+  PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // pageable host memory
+}
+
+// The checkpoint's loads and histories replace what prime() computed at dt = 0. The gather of
+// prime() also drifted the next step from its own forces: drop that drift, so the next step runs
+// the stand-alone one (the same nextDrift) from the restored forces.
+template <class T>
+void CudaBackend<T>::loadsRestored() {
+  const ParticleArrays<T>& p = s_.particles;
+  const BondArrays<T>& b = s_.bonds;
+  if (s_.contacts.pair.size() != nl_.pairs.size() || s_.contacts.shear.size() != nl_.pairs.size())
+    throw std::runtime_error("CUDA backend: restored contact history does not match the device list");
+  f_.upload(p.force, stream_);
+  t_.upload(p.torque, stream_);
+  bShear_.upload(b.shearForce, stream_);
+  bBending_.upload(b.bendingMoment, stream_);
+  bTorsion_.upload(b.torsionMoment, stream_);
+  bStatus_.upload(b.status, stream_);
+  wallShear_.upload(s_.wallShear, stream_);
+  contactShear_.upload(s_.contacts.shear, stream_);
+  nextValid_ = false;
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // pageable host memory
 }
 

@@ -74,6 +74,18 @@ assert worst < 1e-9, worst
 PY
   python3 "$dir/compare.py" "$dir/c.history.csv" "$dir/g.history.csv" double || fail=1
   python3 "$dir/compare.py" "$dir/cf.history.csv" "$dir/gf.history.csv" float || fail=1
+  # SIGINT + --restart on the GPU: the continued history is the uninterrupted CUDA run's, byte for byte.
+  "$bin" -q --backend cuda --scene "$scenes/bonded-lattice.toml" --out "$dir/gref.h5" > /dev/null 2>&1
+  "$bin" -q --backend cuda --scene "$scenes/bonded-lattice.toml" --out "$dir/gint.h5" > /dev/null 2> "$dir/err_gint.txt" &
+  pid=$!
+  sleep 1.0
+  kill -INT $pid
+  wait $pid; rc=$?
+  check "[ $rc -eq 0 ]" "interrupted cuda run exit $rc: $(cat "$dir/err_gint.txt")"
+  check "grep -q 'interrupted' '$dir/err_gint.txt'" "the cuda run finished before the SIGINT (no interruption to restart from)"
+  "$bin" -q --backend cuda --restart "$dir/gint.h5" --out "$dir/gcont.h5" > /dev/null 2> "$dir/err_gcont.txt"
+  check '[ $? -eq 0 ]' "cuda restart failed: $(cat "$dir/err_gcont.txt")"
+  check "cmp -s '$dir/gref.history.csv' '$dir/gcont.history.csv'" "continued cuda history differs from the uninterrupted one"
 fi
 [ $fail -eq 0 ] && echo "bpm-run end to end: outputs, summary, progress, SIGINT + restart (identical history) all pass"
 exit $fail

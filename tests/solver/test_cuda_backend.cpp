@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <random>
 
@@ -20,6 +21,7 @@
 #include "solver/cpu/cpu_backend.h"
 #include "solver/cuda/cuda_backend.h"
 #include "solver/params.h"
+#include "solver/simulation.h"
 #include "solver/state.h"
 #include "solver/timestep_estimate.h"
 
@@ -260,6 +262,82 @@ TEST(CudaBackend, BreakageAndRemovalEventsAreIdentical) {
   EXPECT_TRUE(p.gpuState.bonds.status == p.cpuState.bonds.status);
   EXPECT_LE(maxDiff(p.gpuState.particles.position, p.cpuState.particles.position), 1e-9 * test::kRadius);
 }
+
+// A continued run (Simulation::restore, what bpm-run --restart does with a checkpoint) is the
+// uninterrupted one bit for bit on the GPU too: bonds with incremental springs (some break),
+// frictional contacts with rolling friction, a moving wall, local damping, neighbour rebuilds
+// before and after the restart point. Exact equality, no tolerance: the restore puts the saved
+// forces and every history back after the priming pass, the next step drifts from them, and a
+// particle's pairs are summed in key order whatever list the restart builds.
+template <class T>
+std::unique_ptr<Backend<T>> cudaFactory(State<T>& state, const ModelTables<T>&, const Scene& scene) {
+  return makeCudaBackend<T>(state, scene);
+}
+
+template <class V>
+bool sameBytes(const std::vector<V>& a, const std::vector<V>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(V)) == 0);
+}
+
+template <class T>
+void expectRestartIsBitwise(BackendFactory<T> factory) {
+  Scene s = randomScene(6, 5, 4, 17, 8.0);
+  s.bondMaterials[0].normalStrength = s.bondMaterials[0].shearStrength = 1.5e6;  // bonds break before and after the restart point (printed)
+  s.particleContact.rollingFriction = 0.05;
+  s.damping.kind = DampingKind::Local;
+  s.damping.coefficient = 0.02;
+  const std::uint64_t total = 400, cut = 170;
+  Simulation<T> a(s, factory);
+  a.run(total);
+  a.syncToHost();
+  Simulation<T> b(s, factory);
+  b.run(cut);
+  b.syncToHost();
+  const State<T> saved = b.state();
+  const RunLog log = b.runLog();
+  std::size_t touching = 0;
+  for (const Vec3<T>& x : saved.contacts.shear) touching += !(x == Vec3<T>{});
+  Simulation<T> c(s, factory, false);
+  c.restore(saved, log);
+  c.run(total - cut);
+  c.syncToHost();
+  std::printf("restart at step %llu: %zu contacts with history, %zu bonds broken before, %zu at the end\n",
+              static_cast<unsigned long long>(cut), touching, log.broken.size(), a.breakEvents().size());
+  ASSERT_GT(touching, 0u);
+  ASSERT_GT(a.breakEvents().size(), log.broken.size());  // bonds break after the restart point too
+  const State<T>& x = a.state();
+  const State<T>& y = c.state();
+  EXPECT_EQ(x.step, y.step);
+  EXPECT_TRUE(sameBytes(x.particles.position, y.particles.position));
+  EXPECT_TRUE(sameBytes(x.particles.velocity, y.particles.velocity));
+  EXPECT_TRUE(sameBytes(x.particles.angularVelocity, y.particles.angularVelocity));
+  EXPECT_TRUE(sameBytes(x.particles.force, y.particles.force));
+  EXPECT_TRUE(sameBytes(x.particles.torque, y.particles.torque));
+  EXPECT_TRUE(sameBytes(x.bonds.shearForce, y.bonds.shearForce));
+  EXPECT_TRUE(sameBytes(x.bonds.bendingMoment, y.bonds.bendingMoment));
+  EXPECT_TRUE(sameBytes(x.bonds.torsionMoment, y.bonds.torsionMoment));
+  EXPECT_TRUE(sameBytes(x.bonds.status, y.bonds.status));
+  EXPECT_TRUE(sameBytes(x.wallShear, y.wallShear));
+  ASSERT_EQ(a.breakEvents().size(), c.breakEvents().size());
+  for (std::size_t e = 0; e < a.breakEvents().size(); ++e) {
+    EXPECT_EQ(a.breakEvents()[e].step, c.breakEvents()[e].step);
+    EXPECT_EQ(a.breakEvents()[e].bond, c.breakEvents()[e].bond);
+  }
+  EXPECT_EQ(a.lastStep().kineticEnergy, c.lastStep().kineticEnergy);
+}
+
+TEST(CudaBackend, RestoredRunIsBitwiseTheUninterruptedOneInDouble) {
+  SKIP_WITHOUT_GPU();
+  expectRestartIsBitwise<double>(cudaFactory<double>);
+}
+
+TEST(CudaBackend, RestoredRunIsBitwiseTheUninterruptedOneInFloat) {
+  SKIP_WITHOUT_GPU();
+  expectRestartIsBitwise<float>(cudaFactory<float>);
+}
+
+// The same on the CPU backend (runs without a device: the restore path both backends share).
+TEST(CudaBackend, RestoredRunIsBitwiseTheUninterruptedOneOnTheCpu) { expectRestartIsBitwise<double>(nullptr); }
 
 }  // namespace
 }  // namespace pbpm
