@@ -106,7 +106,9 @@ ModelState readResultsState(const std::string& path, const std::string& snapshot
       const std::vector<std::uint8_t> fl = readAll<std::uint8_t>(f, s + "/particles/flags", H5::PredType::NATIVE_UINT8, n, 1, path);
       for (std::size_t k = 0; k < n; ++k) m.active[k] = fl[k] & 1;
     }
-    const std::vector<std::uint8_t> st = readAll<std::uint8_t>(f, s + "/bonds/status", H5::PredType::NATIVE_UINT8, nb, 1, path);
+    // bonds/broken is in every snapshot; bonds/status only where output.snapshot_fields keeps it
+    const std::string bondState = exists(f, s + "/bonds/broken") ? s + "/bonds/broken" : s + "/bonds/status";
+    const std::vector<std::uint8_t> st = readAll<std::uint8_t>(f, bondState, H5::PredType::NATIVE_UINT8, nb, 1, path);
     m.intact.resize(nb);
     for (std::size_t b = 0; b < nb; ++b) m.intact[b] = st[b] == 0;
     for (const std::int64_t p : m.pair)

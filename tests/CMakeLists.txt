@@ -55,7 +55,7 @@ if(TARGET pbpm_structure_gen)
 endif()
 # bpm-run: scene files, results.h5, restart, validation scenes (label solver_io) and the program.
 if(TARGET pbpm_solver_io)
-  foreach(t test_scene_toml test_restart test_run_structure test_validation_scenes test_conversion_scenes test_conduction_cylinder test_transport_runs)
+  foreach(t test_scene_toml test_restart test_snapshot_fields test_run_structure test_validation_scenes test_conversion_scenes test_conduction_cylinder test_transport_runs)
     pbpm_test(${t} solver_io DEPS pbpm_solver_io)
   endforeach()
   pbpm_test(test_state_convert solver_io DEPS pbpm_solver)

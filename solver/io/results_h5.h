@@ -76,15 +76,30 @@ struct ResultsInfo {
   // false (runs without mechanics): snapshots hold position, radius, mass, flags, bond radius and
   // broken flags, plus the FieldRefs, not the (zero) velocities, forces and bond loads.
   bool mechanicsFields = true;
+  // OutputSettings' snapshot_fields (nullopt: all), snapshot_precision and snapshot_compression.
+  std::optional<std::vector<std::string>> snapshotFields;
+  bool snapshotFloat = false;
+  int snapshotCompression = 0;
+};
+
+// One dataset of a snapshot's particles/ or bonds/ group, as stored (for the .xdmf).
+struct SnapshotField {
+  std::string name;
+  int cols = 0;        // 0: one value per element; 3: a vector
+  int bytes = 8;       // of one value as stored
+  bool integer = false;
 };
 
 struct SnapshotInfo {
   std::size_t index = 0;
   std::uint64_t step = 0;
   double time = 0;
-  std::vector<std::string> particleFields, bondFields;  // the FieldRef names it holds (for the .xdmf)
-  bool mechanics = true;                                // it holds the mechanics fields
+  std::vector<SnapshotField> particle, bond;  // every dataset it holds, read back from the file
 };
+
+// The optional snapshot fields of a run: the mechanics ones (when it has mechanics) and its
+// FieldRefs' names, in the order they are written.
+std::vector<std::string> optionalSnapshotFields(bool mechanics, const std::vector<std::string>& extra);
 
 class ResultsWriter {
 public:
@@ -100,8 +115,10 @@ public:
   // which keep(step, time) is true (a continued run drops the off-schedule one written at the stop).
   // The copies are listed with the given field names (those of this run's snapshots).
   void copySnapshots(const std::string& from, std::uint64_t maxStep,
-                     const std::function<bool(std::uint64_t, double)>& keep,
-                     const std::vector<std::string>& particleFields = {}, const std::vector<std::string>& bondFields = {});
+                     const std::function<bool(std::uint64_t, double)>& keep);
+  // Whether the snapshots hold the optional field `name` (OutputSettings::snapshotFields): the
+  // run skips computing those they do not.
+  bool wants(const std::string& name) const;
   const std::vector<SnapshotInfo>& snapshots() const { return snapshots_; }
 
   // (Re)writes /history, /events and /checkpoint, then flushes the file to disk so that it is a
@@ -116,6 +133,9 @@ private:
   std::string path_, precision_;
   std::string slot_;  // the committed checkpoint group ("checkpoint_a" / "checkpoint_b"; empty: none yet)
   bool mechanicsFields_ = true;
+  std::optional<std::vector<std::string>> fields_;
+  bool float_ = false;
+  int deflate_ = 0;
   long long file_ = -1;
   std::vector<SnapshotInfo> snapshots_;
 };

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "common/error.h"
@@ -105,6 +106,45 @@ void put(hid_t loc, const std::string& name, const E* data, hsize_t rows, hsize_
     if (units) stringAttr(d, "units", units);
   }
   if (rows > 0) wcheck(H5Dwrite(d, memType<E>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
+}
+
+// A fixed-size dataset of a snapshot or the topology (docs/results.md, "Size"): real fields as
+// float64 or, with float32, as float32 (HDF5 converts on write and on read); chunked by 64 Ki rows
+// with byte shuffle + deflate at level `deflate` > 0. Integer fields (flags, bond states, the
+// topology's index lists) are always compressed at level 1: they are mostly runs and steps.
+struct Storage {
+  bool float32 = false;
+  int deflate = 0;
+};
+
+template <class E>
+void putStored(hid_t loc, const std::string& name, const E* data, hsize_t rows, hsize_t cols, const char* units,
+               const Storage& st) {
+  constexpr bool real = std::is_floating_point_v<E>;
+  const int level = real ? st.deflate : 1;
+  const int rank = cols ? 2 : 1;
+  const hsize_t dims[2] = {rows, cols};
+  Hid space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
+  Hid dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  H5Pset_obj_track_times(dcpl, 0);
+  if (level > 0 && rows > 0) {
+    const hsize_t chunk[2] = {std::min<hsize_t>(rows, 65536), cols};
+    wcheck(H5Pset_chunk(dcpl, rank, chunk), "chunk " + name);
+    wcheck(H5Pset_shuffle(dcpl), "shuffle " + name);
+    wcheck(H5Pset_deflate(dcpl, unsigned(level)), "deflate " + name);
+  }
+  const hid_t ftype = real && st.float32 ? H5T_IEEE_F32LE : fileType<E>();
+  Hid d(wcheck(H5Dcreate2(loc, name.c_str(), ftype, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), "create " + name), H5Dclose);
+  if (units) stringAttr(d, "units", units);
+  if (rows > 0) wcheck(H5Dwrite(d, memType<E>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
+}
+template <class E>
+void putStored(hid_t loc, const std::string& name, const std::vector<E>& v, const char* units, const Storage& st) {
+  putStored(loc, name, v.data(), v.size(), 0, units, st);
+}
+inline void putStored(hid_t loc, const std::string& name, const std::vector<Vec3d>& v, const char* units,
+                      const Storage& st) {
+  putStored(loc, name, reinterpret_cast<const double*>(v.data()), v.size(), 3, units, st);
 }
 
 template <class E>

@@ -35,6 +35,13 @@ std::string num(double v) {
 
 std::string resultsXdmf(const std::vector<SnapshotInfo>& snaps, std::size_t n, std::size_t m, const std::string& file) {
   const std::string h5 = xmlEscape(file), N = std::to_string(n), M = std::to_string(m);
+  // Every dataset of the snapshot as an attribute, typed as stored (float32 snapshots: Precision 4).
+  const auto fieldAttr = [&](std::ostringstream& o, const SnapshotField& f, const std::string& name, const char* center,
+                             const std::string& path, const std::string& rows) {
+    const char* type = f.integer ? (f.bytes == 1 ? "UChar" : "Int") : "Float";
+    attribute(o, h5, xmlEscape(name).c_str(), f.cols == 3 ? "Vector" : "Scalar", center, path + "/" + xmlEscape(f.name),
+              f.cols == 3 ? rows + " 3" : rows, type, f.bytes);
+  };
   std::ostringstream o;
   o << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
     << "    <Grid Name=\"run\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
@@ -42,41 +49,29 @@ std::string resultsXdmf(const std::vector<SnapshotInfo>& snaps, std::size_t n, s
     char base[32];
     std::snprintf(base, sizeof base, "/snapshots/%06zu", s.index);
     const std::string g = base;
+    int positionBytes = 8;
+    for (const SnapshotField& f : s.particle)
+      if (f.name == "position") positionBytes = f.bytes;
     o << "    <Grid Name=\"snapshot " << s.index << "\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
       << "      <Time Value=\"" << num(s.time) << "\"/>\n"
       << "      <Grid Name=\"particles\" GridType=\"Uniform\">\n"
       << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\" NodesPerElement=\"1\">\n";
     item(o, h5, "/topology/polyvertex", N, "Int", 8);
     o << "        </Topology>\n        <Geometry GeometryType=\"XYZ\">\n";
-    item(o, h5, g + "/particles/position", N + " 3", "Float", 8);
+    item(o, h5, g + "/particles/position", N + " 3", "Float", positionBytes);
     o << "        </Geometry>\n";
-    attribute(o, h5, "radius", "Scalar", "Node", g + "/particles/radius", N);
-    if (s.mechanics) {
-      attribute(o, h5, "velocity", "Vector", "Node", g + "/particles/velocity", N + " 3");
-      attribute(o, h5, "angular_velocity", "Vector", "Node", g + "/particles/angular_velocity", N + " 3");
-      attribute(o, h5, "force", "Vector", "Node", g + "/particles/force", N + " 3");
-    }
-    attribute(o, h5, "flags", "Scalar", "Node", g + "/particles/flags", N, "UChar", 1);
-    for (const std::string& f : s.particleFields)
-      attribute(o, h5, xmlEscape(f).c_str(), "Scalar", "Node", g + "/particles/" + xmlEscape(f), N);
+    for (const SnapshotField& f : s.particle)
+      if (f.name != "position") fieldAttr(o, f, f.name, "Node", g + "/particles", N);
     o << "      </Grid>\n";
     if (m > 0) {  // an empty Polyline topology makes readers fail
       o << "      <Grid Name=\"bonds\" GridType=\"Uniform\">\n"
         << "        <Topology TopologyType=\"Polyline\" NumberOfElements=\"" << M << "\" NodesPerElement=\"2\">\n";
       item(o, h5, "/topology/bond_pair", M + " 2", "Int", 8);
       o << "        </Topology>\n        <Geometry GeometryType=\"XYZ\">\n";
-      item(o, h5, g + "/particles/position", N + " 3", "Float", 8);
+      item(o, h5, g + "/particles/position", N + " 3", "Float", positionBytes);
       o << "        </Geometry>\n";
-      attribute(o, h5, "bond_radius", "Scalar", "Cell", g + "/bonds/radius", M);
-      attribute(o, h5, "broken", "Scalar", "Cell", g + "/bonds/broken", M, "UChar", 1);
-      if (s.mechanics) {
-        attribute(o, h5, "rest_length", "Scalar", "Cell", g + "/bonds/rest_length", M);
-        attribute(o, h5, "shear_force", "Vector", "Cell", g + "/bonds/shear_force", M + " 3");
-        attribute(o, h5, "bending_moment", "Vector", "Cell", g + "/bonds/bending_moment", M + " 3");
-        attribute(o, h5, "torsion_moment", "Scalar", "Cell", g + "/bonds/torsion_moment", M);
-      }
-      for (const std::string& f : s.bondFields)
-        attribute(o, h5, xmlEscape(f).c_str(), "Scalar", "Cell", g + "/bonds/" + xmlEscape(f), M);
+      for (const SnapshotField& f : s.bond)  // "radius" is shown as bond_radius (the particles have one too)
+        fieldAttr(o, f, f.name == "radius" ? "bond_radius" : f.name, "Cell", g + "/bonds", M);
       o << "      </Grid>\n";
     }
     o << "    </Grid>\n";

@@ -268,13 +268,20 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   CoupledTransport<T>* const ct = coupled ? &*coupled : nullptr;
   std::vector<double> fragmentField;  // the snapshot's per-particle fragment id (-1: removed)
   ContactForceCache contactForces;    // and its particle-particle contact force sum (N)
-  const auto fields = [&] {
+  const auto wanted = [&](const char* name) {  // output.snapshot_fields (absent: every field)
+    const auto& w = cfg.output.snapshotFields;
+    return !w || std::find(w->begin(), w->end(), name) != w->end();
+  };
+  std::vector<double> none;
+  const auto fields = [&] {  // the fields not wanted are listed (names known to the writer), not computed
     std::vector<FieldRef> f = ct ? ct->snapshotFields() : std::vector<FieldRef>{};
-    const Fragments fr = fragmentsOf(sim, ct);
-    fragmentField.resize(fr.id.size());
-    for (std::size_t k = 0; k < fr.id.size(); ++k) fragmentField[k] = fr.id[k] == kNoFragment ? -1.0 : double(fr.id[k]);
+    if (wanted("fragment")) {
+      const Fragments fr = fragmentsOf(sim, ct);
+      fragmentField.resize(fr.id.size());
+      for (std::size_t k = 0; k < fr.id.size(); ++k) fragmentField[k] = fr.id[k] == kNoFragment ? -1.0 : double(fr.id[k]);
+    }
     f.push_back({"fragment", "1", &fragmentField});
-    f.push_back({"contact_force", "N", &contactForces.at(sim)});
+    f.push_back({"contact_force", "N", wanted("contact_force") ? &contactForces.at(sim) : &none});
     return f;
   };
   const auto transportState = [&]() -> const TransportState* { return ct ? ct->state() : nullptr; };
@@ -299,6 +306,9 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   info.structureFile = cfg.structure.file;
   info.backend = sim.backendName();
   info.restartedFrom = opt.restart;
+  info.snapshotFields = cfg.output.snapshotFields;
+  info.snapshotFloat = cfg.output.snapshotFloat;
+  info.snapshotCompression = cfg.output.snapshotCompression;
   info.precision = precision;
   const fs::path outPath(opt.out);
   AtomicOutput h5(outPath);
@@ -309,12 +319,7 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   const double fSignificant = significantContactForce(cfg);
   const OutputSettings& out = cfg.output;
   if (cp) {
-    continueOutputs(out, sim.dt(), sim.stepCount(), sim.time(), history, *writer, opt.restart,
-                    [&] {  // the names of the fields this run's snapshots carry
-                      std::vector<std::string> n;
-                      for (const FieldRef& f : fields()) n.push_back(f.name);
-                      return n;
-                    }());
+    continueOutputs(out, sim.dt(), sim.stepCount(), sim.time(), history, *writer, opt.restart);
   } else {
     record(history, sim, elastic, ct, fSignificant, contactForces);
     writer->snapshot(inDouble(sim.state(), buffer), fields());

@@ -73,13 +73,6 @@ std::vector<FieldRef> TransportSnapshotFields::particle(const TransportState& st
           {"external_area", "m^2", &st.externalArea}};
 }
 
-std::vector<std::string> TransportSnapshotFields::names() {
-  TransportSnapshotFields f;
-  std::vector<std::string> n;
-  for (const FieldRef& r : f.particle(TransportState{})) n.push_back(r.name);
-  return n;
-}
-
 void restoreTransport(TransportState& st, const TransportState& saved, const std::string& where) {
   if (saved.size() != st.size() || saved.bonds() != st.bonds())
     throw InputError(where + ": its transport state has " + std::to_string(saved.size()) + " particles and " +
@@ -143,6 +136,9 @@ RunSummary runTransport(const RunOptions& opt, const RunConfig& cfg, std::option
   info.structureFile = cfg.structure.file;
   info.backend = pass->name();
   info.restartedFrom = opt.restart;
+  info.snapshotFields = cfg.output.snapshotFields;
+  info.snapshotFloat = cfg.output.snapshotFloat;
+  info.snapshotCompression = cfg.output.snapshotCompression;
   info.precision = "double";
   info.mechanicsFields = false;
   const fs::path outPath(opt.out);
@@ -165,7 +161,7 @@ RunSummary runTransport(const RunOptions& opt, const RunConfig& cfg, std::option
     writer->checkpoint(mech, RunLog{}, history, &st);
   };
   if (cp) {
-    continueOutputs(out, dt, st.step, st.time, history, *writer, opt.restart, TransportSnapshotFields::names());
+    continueOutputs(out, dt, st.step, st.time, history, *writer, opt.restart);
   } else {
     record(history, st, transportTotals(st), core, st.lastLimit);
     snapshot();

@@ -24,7 +24,6 @@ void appendTransportRow(std::vector<double>& row, const TransportState& st, cons
 struct TransportSnapshotFields {
   std::vector<double> charFraction, mass;
   std::vector<FieldRef> particle(const TransportState& st);
-  static std::vector<std::string> names();
 };
 
 // A checkpoint's transport state into a fresh one of the same scene (InputError naming `where`

@@ -36,7 +36,7 @@ inline std::string fmt(const char* f, double v) {
 // schedule, they are left out of the continued series, so that it is the uninterrupted run's.
 // Copies the scheduled snapshots of `from` (listed with `fields`) up to `step`.
 inline void continueOutputs(const OutputSettings& out, double dt, std::uint64_t step, double t, HistoryTable& history,
-                            ResultsWriter& writer, const std::string& from, const std::vector<std::string>& fields) {
+                            ResultsWriter& writer, const std::string& from) {
   const auto scheduled = [dt](std::uint64_t every, double everyTime, std::uint64_t s, double ts) {
     return s == 0 || due(every, everyTime, s, ts, ts - dt);
   };
@@ -44,8 +44,7 @@ inline void continueOutputs(const OutputSettings& out, double dt, std::uint64_t 
       !scheduled(out.historyEverySteps, out.historyEveryTime, step, t))
     history.truncate(history.rows() - 1);
   writer.copySnapshots(
-      from, step, [&](std::uint64_t s, double ts) { return scheduled(out.snapshotEverySteps, out.snapshotEveryTime, s, ts); },
-      fields);
+      from, step, [&](std::uint64_t s, double ts) { return scheduled(out.snapshotEverySteps, out.snapshotEveryTime, s, ts); });
 }
 
 // The .xdmf and .history.csv next to results.h5, then results.h5 itself committed.

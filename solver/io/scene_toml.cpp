@@ -329,8 +329,17 @@ void readOutput(Reader& top, RunConfig& c) {
     o.checkpointEveryWallSeconds = r.number("checkpoint_every_wall_seconds", o.checkpointEveryWallSeconds, kNonNegative);
     o.elasticEnergy = r.boolean("elastic_energy", o.elasticEnergy);
     o.significantContactForce = r.number("significant_contact_force", 0.0, kNonNegative);
+    o.snapshotFields = r.optStrings("snapshot_fields");
+    const std::string precision = r.string("snapshot_precision", "double");
+    if (precision != "double" && precision != "float")
+      r.failText("snapshot_precision", "'" + precision + "'; expected \"double\" or \"float\"");
+    o.snapshotFloat = precision == "float";
+    const std::uint64_t level = r.count("snapshot_compression", 0, 0);
+    if (level > 9) r.failText("snapshot_compression", std::to_string(level) + "; expected a deflate level 0-9 (0: off)");
+    o.snapshotCompression = int(level);
     r.finish({"history_every_steps", "history_every_time", "snapshot_every_steps", "snapshot_every_time",
-              "checkpoint_every_steps", "checkpoint_every_wall_seconds", "elastic_energy", "significant_contact_force"});
+              "checkpoint_every_steps", "checkpoint_every_wall_seconds", "elastic_energy", "significant_contact_force",
+              "snapshot_fields", "snapshot_precision", "snapshot_compression"});
   }
   if (const toml::table* t = top.table("stop")) {
     Reader r(*t, "stop", top.where());

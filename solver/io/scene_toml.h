@@ -31,6 +31,13 @@ struct OutputSettings {
   // significant interaction force (history contact_particle_fraction, Sect. 3.4); 0: 1 % of the
   // mean bond's normal breaking force sigma_b pi R_b^2 at the start.
   double significantContactForce = 0;
+  // What a snapshot holds (docs/results.md). Always: particle position, radius, mass, flags; bond
+  // radius, broken; wall points. Beyond those the fields named here (nullopt: every field the run
+  // has: velocity, angular_velocity, force, torque, rest_length, status, shear_force,
+  // bending_moment, torsion_moment, fragment, contact_force and a conversion run's fields).
+  std::optional<std::vector<std::string>> snapshotFields;
+  bool snapshotFloat = false;     // snapshot_precision = "float": real fields stored as float32
+  int snapshotCompression = 0;    // deflate level (1-9, with byte shuffle) of the real fields; 0: off
 };
 
 // The run stops at the first criterion met (checked after every step).

@@ -115,6 +115,22 @@ public:
     if (!n->is_string()) fail(k, *n, "a string");
     return *n->value<std::string>();
   }
+  // An array of strings; nullopt when absent.
+  std::optional<std::vector<std::string>> optStrings(const std::string& k) {
+    const toml::node* n = get(k);
+    if (!n) return std::nullopt;
+    const toml::array* a = n->as_array();
+    if (!a) fail(k, *n, "an array of strings");
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::node& e = *a->get(i);
+      if (!e.is_string())
+        throw InputError(where_ + ": " + key(k) + "[" + std::to_string(i) + "] is " + describe(e) +
+                         "; expected a string" + lineOf(e));
+      out.push_back(*e.value<std::string>());
+    }
+    return out;
+  }
   std::optional<Vec3d> optVec3(const std::string& k, bool nonZero = false) {
     const toml::node* n = get(k);
     if (!n) return std::nullopt;

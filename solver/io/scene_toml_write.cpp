@@ -113,7 +113,14 @@ std::string resolvedSceneToml(const RunConfig& c) {
     << "\ncheckpoint_every_steps = " << out.checkpointEverySteps
     << "\ncheckpoint_every_wall_seconds = " << num(out.checkpointEveryWallSeconds)
     << "\nelastic_energy = " << boolText(out.elasticEnergy)
-    << "\nsignificant_contact_force = " << num(out.significantContactForce) << "\n";
+    << "\nsignificant_contact_force = " << num(out.significantContactForce)
+    << "\nsnapshot_precision = " << quote(out.snapshotFloat ? "float" : "double")
+    << "\nsnapshot_compression = " << out.snapshotCompression << "\n";
+  if (out.snapshotFields) {
+    o << "snapshot_fields = [";
+    for (std::size_t k = 0; k < out.snapshotFields->size(); ++k) o << (k ? ", " : "") << quote((*out.snapshotFields)[k]);
+    o << "]\n";
+  }
   for (const ParticleMaterial& m : s.particleMaterials)
     o << "\n[[particle_material]]\nname = " << quote(m.name) << "\ndensity = " << num(m.density)
       << "\nyoungs_modulus = " << num(m.youngsModulus) << "\npoisson_ratio = " << num(m.poissonRatio) << "\n";

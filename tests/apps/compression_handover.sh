@@ -15,12 +15,12 @@ fail=0
 sed -e 's/^end_time = .*/end_time = 6e-5/' -e 's/^dt_fraction_of_critical = .*/dt_fraction_of_critical = 0.9\nmass_scaling = 10.0/' \
     -e 's/velocity = \[0.05,/velocity = [5.0,/' -e 's/velocity = \[-0.05,/velocity = [-5.0,/' \
     -e 's/^contact_impact_velocity = .*/contact_impact_velocity = 5.0/' -e 's/^normal_strength = .*/normal_strength = 3e6/' \
-    "$src/data/scenes/demo-compression.toml" > "$dir/first.toml"
+    -e '/^snapshot_fields = /d' "$src/data/scenes/demo-compression.toml" > "$dir/first.toml"
 "$bpmrun" -q --scene "$dir/first.toml" --structure "$dir/s.h5" --out "$dir/r.h5" > /dev/null || { echo "FAIL: first run"; exit 1; }
 for mode in distance structure; do
   sed -e 's/^end_time = .*/end_time = 0/' -e 's/^\[stop\]/[stop]\nmax_steps = 20/' -e "s/^rest_length = .*/rest_length = \"$mode\"/" \
       -e 's/^slice_length = .*/slice_length = 6e-4/' -e 's/^min_fragment_fraction = .*/min_fragment_fraction = 0.05/' \
-      "$src/data/scenes/compression.toml" > "$dir/c-$mode.toml"
+      -e '/^snapshot_fields = /d' "$src/data/scenes/compression.toml" > "$dir/c-$mode.toml"
   "$bpmrun" -q --scene "$dir/c-$mode.toml" --structure "$dir/r.h5:last" --out "$dir/c-$mode.h5" > /dev/null ||
     { echo "FAIL: hand-over ($mode)"; fail=1; }
 done
