@@ -34,6 +34,7 @@ struct StepStats {
   double rotationalEnergy = 0;  // J, part of kineticEnergy
   double inputPower = 0;        // W, |power| of walls + |power| of prescribed particles + |power| of gravity
   double maxStepOverRadius = 0; // largest |v| dt / R of a free particle
+  double maxRotationPerStep = 0; // rad: largest |w| dt of a free particle (the rotation watch)
   std::array<Vec3d, kMaxWalls> wallForce{};  // N, force on each wall (the reaction a load cell reads)
   std::vector<BreakEvent> broken;             // bonds broken in this step
   std::vector<RemovalEvent> removed;          // particles removed in this step

@@ -115,10 +115,18 @@ struct BlowupSettings {
   //   breakage only remove energy), plus a floor of 1e-6 of the elastic energy its bonds can hold at
   //   their strength. Checked every energyCheckEvery steps (one pass over bonds and contacts); an
   //   unstable mode grows by a factor > 2 per step, so it is caught long before overflow.
+  // - a free particle rotates more than maxRotationPerStep (rad) in one step (every step): a
+  //   twelfth of a turn per step, where the rotation update means nothing. (Bonded pairs become
+  //   unstable from ~0.015-0.02 rad per step, but fragments of mass-scaled devolatilization runs
+  //   spin at up to ~0.02 without the energy watch seeing a gain: that range is a warning.)
   // Below that, a total energy above energyWarnRatio times what the system can have is a warning
   // (Simulation::energyWarning(); bpm-run prints it): energy the system was not given, from a step
-  // too large for some mode, that grows slowly instead of blowing up.
+  // too large for some mode, that grows slowly instead of blowing up. So is a rotation above
+  // rotationWarnPerStep (2 x the estimate's kMaxRotationPerStep: a particle spun up during the run;
+  // an undamped pair there drifts by ~10 % per 10^6 steps).
   double maxStepOverRadius = 0.5;
+  double maxRotationPerStep = 0.5;
+  double rotationWarnPerStep = 0.002;
   double energyRatio = 10;
   double energyWarnRatio = 1.5;
   int energyCheckEvery = 10;

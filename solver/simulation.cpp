@@ -75,21 +75,34 @@ template <class T>
 void Simulation<T>::checkBlowup() {
   const double ke = stats_.kineticEnergy;
   const BlowupSettings& b = scene_.blowup;
-  const bool finite = std::isfinite(ke), fast = stats_.maxStepOverRadius > b.maxStepOverRadius;
+  const bool finite = std::isfinite(ke), fast = stats_.maxStepOverRadius > b.maxStepOverRadius,
+             spinning = stats_.maxRotationPerStep > b.maxRotationPerStep;
+  if (finite && !spinning && stats_.maxRotationPerStep > b.rotationWarnPerStep && rotationWarning_.empty()) {
+    std::ostringstream o;
+    o.precision(4);
+    o << "a particle rotated " << stats_.maxRotationPerStep << " rad in one step at step " << state_.step
+      << " (t = " << state_.time << " s), above " << b.rotationWarnPerStep
+      << " rad: it spun up during the run; the rotation update gains energy at this rate (dt = " << scene_.timestep.dt
+      << " s; a step of " << kMaxRotationPerStep * scene_.timestep.dt / stats_.maxRotationPerStep
+      << " s would keep it at the estimate's " << kMaxRotationPerStep << " rad)";
+    rotationWarning_ = o.str();
+    energyWarning_ += (energyWarning_.empty() ? "" : "; ") + rotationWarning_;
+  }
   double total = ke;
   if (finite && !fast && state_.step % static_cast<std::uint64_t>(b.energyCheckEvery) == 0)
     total = backend_->energies().total();
   const bool energetic = total > b.energyRatio * energyBudget_;
-  if (finite && !fast && !energetic && total > b.energyWarnRatio * energyBudget_ && energyWarning_.empty()) {
+  if (finite && !fast && !energetic && total > b.energyWarnRatio * energyBudget_ && !energyWarned_) {
+    energyWarned_ = true;
     std::ostringstream o;
     o.precision(4);
     o << "the total energy reached " << total / energyBudget_ << " x the energy the system can have ("
       << energyBudget_ << " J: its initial energy, the work put in and a floor) at step " << state_.step
       << " (t = " << state_.time << " s): energy it was not given, the step is likely too large for some mode; dt = "
       << scene_.timestep.dt << " s against the " << estimate_.describe();
-    energyWarning_ = o.str();
+    energyWarning_ += (energyWarning_.empty() ? "" : "; ") + o.str();
   }
-  if (finite && !fast && !energetic) return;
+  if (finite && !fast && !spinning && !energetic) return;
   std::ostringstream o;
   o.precision(4);
   o << "simulation blew up at step " << state_.step << " (t = " << state_.time << " s): ";
@@ -98,6 +111,9 @@ void Simulation<T>::checkBlowup() {
   else if (fast)
     o << "a particle moved " << stats_.maxStepOverRadius << " of its radius in one step (limit "
       << b.maxStepOverRadius << ")";
+  else if (spinning)
+    o << "a particle rotated " << stats_.maxRotationPerStep << " rad in one step (limit " << b.maxRotationPerStep
+      << " rad: the rotation update means nothing there)";
   else
     o << "the total energy " << total << " J exceeds " << b.energyRatio << " x the energy the system can have ("
       << energyBudget_ << " J)";

@@ -112,8 +112,10 @@ public:
   // differently; Backend::loadsRestored).
   void restore(const State<T>& saved, const RunLog& log);
   RunLog runLog() const { return {broken_, removed_, energyBudget_}; }
-  // Set once the total energy first exceeded blowup.energyWarnRatio x what the system can have
-  // (empty otherwise): the run goes on, the caller reports it.
+  // The run's warnings (empty: none): set once the total energy first exceeded
+  // blowup.energyWarnRatio x what the system can have, and once a free particle first rotated more
+  // than blowup.rotationWarnPerStep in a step (the rotation watch). The run goes on, the caller
+  // reports them.
   const std::string& energyWarning() const { return energyWarning_; }
 
 private:
@@ -131,7 +133,9 @@ private:
   std::vector<BreakEvent> broken_;
   std::vector<RemovalEvent> removed_;
   double energyBudget_ = 0;  // J: initial energy + floor + work put in so far
-  std::string energyWarning_;
+  std::string energyWarning_;     // the warnings below, "; "-joined
+  std::string rotationWarning_;   // a particle spun above blowup.rotationWarnPerStep (once)
+  bool energyWarned_ = false;
 };
 
 // History columns (one entry per record() call), for history.csv and results.h5 /history.

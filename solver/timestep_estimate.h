@@ -21,7 +21,7 @@
 
 namespace pbpm {
 
-inline constexpr double kMaxRotationPerStep = 0.002;  // rad (measured: tests/solver/test_hard_cases.cpp)
+inline constexpr double kMaxRotationPerStep = 0.001;  // rad (measured: tests/solver/test_hard_cases.cpp)
 
 struct TimestepEstimate {
   static constexpr double kNone = std::numeric_limits<double>::infinity();

@@ -19,13 +19,14 @@ constexpr std::uint8_t kJustBroke = 0x80;
 template <class T> Vec3<T> zero3() { return {T(0), T(0), T(0)}; }
 
 struct Sums {
-  double kinetic = 0, rotational = 0, power = 0, motion = 0;
+  double kinetic = 0, rotational = 0, power = 0, motion = 0, spin = 0;
   std::array<Vec3d, kMaxWalls> wall{};
   Sums& operator+=(const Sums& o) {
     kinetic += o.kinetic;
     rotational += o.rotational;
     power += o.power;
     motion = std::max(motion, o.motion);
+    spin = std::max(spin, o.spin);
     for (int w = 0; w < kMaxWalls; ++w) wall[w] += o.wall[w];
     return *this;
   }
@@ -266,11 +267,13 @@ void CpuBackend<T>::gather(T dt, bool kick, StepStats& out) {
     acc.rotational += rot;
     acc.power += std::fabs(double(dot(weight, p.velocity[k])));
     acc.motion = std::max(acc.motion, double(norm2(p.velocity[k])) / (double(p.radius[k]) * double(p.radius[k])));
+    acc.spin = std::max(acc.spin, double(norm2(p.angularVelocity[k])));
   });
   out.kineticEnergy = sums.kinetic;
   out.rotationalEnergy = sums.rotational;
   out.inputPower = sums.power;
   out.maxStepOverRadius = std::sqrt(sums.motion) * setup_.dt;
+  out.maxRotationPerStep = std::sqrt(sums.spin) * setup_.dt;
   for (std::size_t w = 0; w < walls; ++w) {
     out.wallForce[w] = sums.wall[w];
     out.inputPower += std::fabs(dot(sums.wall[w], setup_.wallVelocity[w]));

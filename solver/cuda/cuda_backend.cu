@@ -448,6 +448,7 @@ void CudaBackend<T>::finish(StepStats& out) {
   out.rotationalEnergy = r.sums[cuda::kSumRotational];
   out.inputPower = r.sums[cuda::kSumPower];
   out.maxStepOverRadius = std::sqrt(r.sums[cuda::kSumMotion]) * setup_.dt;
+  out.maxRotationPerStep = std::sqrt(r.sums[cuda::kSumSpin]) * setup_.dt;
   for (std::size_t w = 0; w < walls; ++w) {
     const double* f = r.sums + cuda::kSumWall + 3 * w;
     out.wallForce[w] = {f[0], f[1], f[2]};

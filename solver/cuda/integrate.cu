@@ -87,10 +87,10 @@ __global__ void driftKernel(ParticleView<T> p, Vec3<T> gravity, DampingParams<T>
   }
 }
 
-// The per-particle terms of the step's sums (kSumKinetic .. kSumMotion; the wall forces go to the
+// The per-particle terms of the step's sums (kSumKinetic .. kSumSpin; the wall forces go to the
 // caller's array) and the next drift's measurements.
 struct Gathered {
-  double kinetic = 0.0, rotational = 0.0, power = 0.0, motion = 0.0;
+  double kinetic = 0.0, rotational = 0.0, power = 0.0, motion = 0.0, spin = 0.0;
   Predicted next;
 };
 
@@ -185,6 +185,7 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
   g.rotational = rot;
   g.power = fabs(double(dot(weight, v)));
   g.motion = double(norm2(v)) / (double(p.radius[k]) * double(p.radius[k]));
+  g.spin = double(norm2(om));
   g.next = nextDrift(p, k, v, om, f, t, weight, tables.damping, false, next);
   return g;
 }
@@ -236,13 +237,14 @@ __global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoa
   blockField(g.rotational, kSumRotational, false, sh);
   blockField(g.power, kSumPower, false, sh);
   blockField(g.motion, kSumMotion, true, sh);
+  blockField(g.spin, kSumSpin, true, sh);
   for (int f = 0; f < 3 * walls.count; ++f) blockField(inRange ? wallForce[f] : 0.0, kSumWall + f, false, sh);
   __syncthreads();
   const int fields = kSumWall + 3 * walls.count;
   if (int(threadIdx.x) < fields) {
     const int f = threadIdx.x;
     double acc = sh[f][0];
-    for (int w = 1; w < kWarps; ++w) acc = f == kSumMotion ? fmax(acc, sh[f][w]) : acc + sh[f][w];
+    for (int w = 1; w < kWarps; ++w) acc = isMaxField(f) ? fmax(acc, sh[f][w]) : acc + sh[f][w];
     partial[std::size_t(f) * gridDim.x + blockIdx.x] = acc;
   }
   if (next.track || next.bounded) {  // uniform over the grid
@@ -264,7 +266,7 @@ __global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoa
   __threadfence();
   __shared__ double red[kThreads];
   for (int f = 0; f < fields; ++f) {
-    const bool isMax = f == kSumMotion;
+    const bool isMax = isMaxField(f);
     const double* col = partial + std::size_t(f) * gridDim.x;
     double acc = 0.0;
     for (unsigned b = threadIdx.x; b < gridDim.x; b += kThreads) acc = combine(acc, __ldcg(col + b), isMax);

@@ -94,8 +94,10 @@ struct WallSet {
 };
 
 // Fields of the per-step reduction (field-major scratch [field][particle]).
-inline constexpr int kSumKinetic = 0, kSumRotational = 1, kSumPower = 2, kSumMotion = 3, kSumWall = 4;
-inline constexpr int kSumFields = 4 + 3 * kMaxWalls;
+inline constexpr int kSumKinetic = 0, kSumRotational = 1, kSumPower = 2, kSumMotion = 3, kSumSpin = 4, kSumWall = 5;
+inline constexpr int kSumFields = kSumWall + 3 * kMaxWalls;
+// Fields reduced by their maximum (the others are sums).
+__host__ __device__ inline constexpr bool isMaxField(int f) { return f == kSumMotion || f == kSumSpin; }
 
 // What comes back to the host after a step (one copy). Max fields are non-negative doubles kept as
 // their bit patterns, so an integer atomicMax gives the exact maximum (order-independent).

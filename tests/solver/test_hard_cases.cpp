@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <random>
 #include <string>
 
 #include "common/error.h"
@@ -153,6 +154,88 @@ TEST(Timestep, FastTumblingPairIsLimitedByItsRotationRate) {
   }
   std::printf("at 0.009 rad per step: max energy %.3f of E0, broken %zu\n", top / e0, fast.breakEvents().size());
   EXPECT_TRUE(!fast.breakEvents().empty() || top > 2 * e0);
+}
+
+// Undamped bonded pairs spinning at realistic rates (10^3 rad/s about random axes, the pair's
+// centre orbiting too) over 10^6 steps: the energy claim that holds. The pair's elastic + kinetic
+// energy is conserved by velocity Verlet only up to the incremental springs' rotation error, which
+// grows with the rotation per step; the estimate keeps that below kMaxRotationPerStep = 0.001 rad
+// (at 0.002 rad, the limit before session 12, this pair gained 11 % over the million steps at
+// 0.95 x the estimate). Asserted: at 0.5 and at 0.95 x the estimate the total stays within 1 % of
+// E0 over the million steps (measured: 0.15 % and 0.65 %) and no bond breaks.
+Scene spinningPair(double omega, unsigned seed) {
+  Scene s = test::baseScene(1e-9);
+  s.contacts.enabled = false;
+  s.particles = {test::particle({-130e-6, 0, 0}), test::particle({130e-6, 0, 0})};
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const auto axis = [&] {
+    const Vec3d a{u(rng), u(rng), u(rng)};
+    return a * (1.0 / norm(a));
+  };
+  const Vec3d orbit = axis() * omega;
+  for (ParticleSpec& q : s.particles) {
+    q.angularVelocity = orbit + axis() * (0.3 * omega);  // spin = the orbit + a wobble of its own
+    q.velocity = cross(orbit, q.position);
+  }
+  s.bonds = {BondSpec{0, 1, 50e-6, 0, 0}};
+  return s;
+}
+
+TEST(Timestep, UndampedSpinningPairsKeepTheirEnergyOverAMillionSteps) {
+  for (const double fraction : {0.5, 0.95}) {
+    for (const unsigned seed : {1u, 2u}) {
+      Scene s = spinningPair(1e3, seed);
+      s.timestep.allowAboveCritical = true;
+      const TimestepEstimate est = Simulation<double>(s).timestepEstimate();
+      ASSERT_EQ(est.critical, est.rotationLimit);  // realistic spins: the rotation limit binds
+      s.timestep.dt = fraction * est.critical;
+      s.timestep.allowAboveCritical = false;
+      Simulation<double> sim(s);
+      const double e0 = sim.energies().total();
+      double hi = e0, lo = e0;
+      sim.run(1000000, [&](const Simulation<double>& x) {
+        const double t = x.energies().total();
+        hi = std::max(hi, t), lo = std::min(lo, t);
+        return true;
+      }, 1000);
+      const double end = sim.energies().total();
+      std::printf("spinning pair (seed %u) at %.2f x the estimate (%.3g rad per step): energy %.6f .. %.6f of E0, end %.6f\n",
+                  seed, fraction, s.timestep.dt * kMaxRotationPerStep / est.rotationLimit, lo / e0, hi / e0, end / e0);
+      EXPECT_TRUE(sim.breakEvents().empty());
+      EXPECT_LT(hi / e0, 1.01) << fraction << " seed " << seed;
+      EXPECT_GT(lo / e0, 0.99) << fraction << " seed " << seed;
+    }
+  }
+}
+
+// The rotation watch: the estimate sees the spins of the start only; a particle that spins up
+// during the run (here: the host sets its spin, as a collision or a fragment's release would) gets
+// a warning above blowup.rotationWarnPerStep and stops the run above blowup.maxRotationPerStep.
+TEST(Blowup, ParticleSpunUpDuringTheRunIsWarnedThenStopped) {
+  Scene s = bondedPair(1e-9, 5);
+  s.timestep.allowAboveCritical = true;
+  s.timestep.dt = 0.5 * Simulation<double>(s).timestepEstimate().critical;
+  s.timestep.allowAboveCritical = false;
+  Simulation<double> sim(s);
+  sim.run(20);
+  EXPECT_LT(sim.lastStep().maxRotationPerStep, s.blowup.rotationWarnPerStep);
+  EXPECT_TRUE(sim.energyWarning().empty());
+  const double dt = s.timestep.dt;
+  sim.state().particles.angularVelocity[0] = {0, 0, 0.005 / dt};  // 0.005 rad per step
+  sim.stateChanged();
+  sim.run(1);
+  EXPECT_GT(sim.lastStep().maxRotationPerStep, 0.003);  // (the bond takes up the spin within a few steps)
+  sim.run(4);
+  EXPECT_NE(sim.energyWarning().find("rotated"), std::string::npos) << sim.energyWarning();
+  sim.state().particles.angularVelocity[1] = {0.6 / dt, 0, 0};  // 0.6 rad per step
+  sim.stateChanged();
+  try {
+    sim.run(5);
+    ADD_FAILURE() << "a particle rotating 0.6 rad per step did not stop the run";
+  } catch (const SimulationError& e) {
+    EXPECT_NE(std::string(e.what()).find("rotated"), std::string::npos) << e.what();
+  }
 }
 
 // A bonded block packed with overlaps of 20 % of R* (spacing 1.9 r), contacts on and undamped
