@@ -152,7 +152,11 @@ TEST(CudaBackend, TrajectoryMatchesCpuInDoubleWithRebuilds) {
     rebuilds += p.cpuStats.neighboursRebuilt;
     expectSameEvents(p.cpuStats, p.gpuStats, p.cpuState.step);
     expectNearRel(p.gpuStats.kineticEnergy, p.cpuStats.kineticEnergy, 1e-10, "kinetic energy");
+    // the watches' maxima: the same values (a max is exact in any order)
+    expectNearRel(p.gpuStats.maxRotationPerStep, p.cpuStats.maxRotationPerStep, 1e-12, "rotation per step");
+    expectNearRel(p.gpuStats.maxStepOverRadius, p.cpuStats.maxStepOverRadius, 1e-12, "step over radius");
   }
+  EXPECT_GT(p.cpuStats.maxRotationPerStep, 0.0);
   p.gpu->syncToHost();
   const double r = test::kRadius;
   const double dx = maxDiff(p.gpuState.particles.position, p.cpuState.particles.position);
