@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <vector>
+#include <cmath>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -58,11 +59,11 @@ inline std::string cpuModel() {
 // Ordered JSON object of numbers and strings, printed flat or nested by key prefix "a.b".
 class Json {
 public:
-  void num(const std::string& k, double v) {
+  void num(const std::string& k, double v) {  // null where not finite (JSON has no inf or nan)
     std::ostringstream s;
     s.precision(6);
     s << v;
-    items_.emplace_back(k, s.str());
+    items_.emplace_back(k, std::isfinite(v) ? s.str() : "null");
   }
   void str(const std::string& k, const std::string& v) { items_.emplace_back(k, "\"" + v + "\""); }
   void machine() {

@@ -54,7 +54,7 @@ void NeighbourList<T>::forEachCandidate(std::size_t p, const Vec3<T>* x, F&& f) 
         }
         for (std::uint32_t s = cellStart_[cell]; s < cellStart_[cell + 1]; ++s) {
           const std::uint32_t q = sorted_[s];
-          if (q == p) continue;
+          if (q <= p) continue;  // each pair from its lower index only
           const T cut = rp + radius_[q] + skin_;
           if (norm2(x[q] - x[p]) < cut * cut) f(q);
         }
@@ -113,38 +113,33 @@ void NeighbourList<T>::build(std::size_t n, const Vec3<T>* x, const T* radius, c
       if (flags[p] & kParticleActive) sorted_[fill[cellOf_[p]]++] = static_cast<std::uint32_t>(p);
   }
 
-  // Pass 1: counts; pass 2: fill and sort each particle's segment; pass 3: incoming pair indices.
+  // Pass 1: each particle's own pairs (q > p) counted; pass 2: filled and sorted by q. Only the
+  // own side is searched (each pair's distance is tested once per pass); the incoming side is the
+  // transpose of the owned pairs, filled in pair order, which is the order of the partner index.
   ownCount_.assign(n, 0);
-  inCount_.assign(n, 0);
   parallelOver(n, [&](std::size_t p) {
     if (!(flags[p] & kParticleActive)) return;
-    std::uint32_t own = 0, in = 0;
-    forEachCandidate(p, x, [&](std::uint32_t q) { (q > p ? own : in) += 1; });
+    std::uint32_t own = 0;
+    forEachCandidate(p, x, [&](std::uint32_t) { ++own; });
     ownCount_[p] = own;
-    inCount_[p] = in;
   });
   exclusiveScan(ownCount_, ownedStart_);
-  exclusiveScan(inCount_, incomingStart_);
   pairs_.resize(ownedStart_[n]);
-  incoming_.resize(incomingStart_[n]);
   parallelOver(n, [&](std::size_t p) {
     if (!(flags[p] & kParticleActive)) return;
-    std::uint32_t o = ownedStart_[p], in = incomingStart_[p];
-    forEachCandidate(p, x, [&](std::uint32_t q) {
-      if (q > p) pairs_[o++] = {static_cast<std::uint32_t>(p), q};
-      else incoming_[in++] = q;
-    });
+    std::uint32_t o = ownedStart_[p];
+    forEachCandidate(p, x, [&](std::uint32_t q) { pairs_[o++] = {static_cast<std::uint32_t>(p), q}; });
     std::sort(pairs_.begin() + ownedStart_[p], pairs_.begin() + ownedStart_[p + 1]);
-    std::sort(incoming_.begin() + incomingStart_[p], incoming_.begin() + incomingStart_[p + 1]);
   });
-  parallelOver(n, [&](std::size_t p) {
-    for (std::uint32_t e = incomingStart_[p]; e < incomingStart_[p + 1]; ++e) {
-      const std::uint32_t q = incoming_[e];
-      const ParticlePair key{q, static_cast<std::uint32_t>(p)};
-      const auto it = std::lower_bound(pairs_.begin() + ownedStart_[q], pairs_.begin() + ownedStart_[q + 1], key);
-      incoming_[e] = static_cast<std::uint32_t>(it - pairs_.begin());
-    }
-  });
+  inCount_.assign(n, 0);
+  for (const ParticlePair& pr : pairs_) ++inCount_[pr.j];
+  exclusiveScan(inCount_, incomingStart_);
+  incoming_.resize(incomingStart_[n]);
+  {
+    std::vector<std::uint32_t>& fill = inCount_;  // reused as the per-particle cursor
+    fill.assign(incomingStart_.begin(), incomingStart_.end() - 1);
+    for (std::size_t e = 0; e < pairs_.size(); ++e) incoming_[fill[pairs_[e].j]++] = static_cast<std::uint32_t>(e);
+  }
 }
 
 template <class T>

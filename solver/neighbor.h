@@ -48,6 +48,7 @@ public:
   std::uint32_t maxCellOccupancy() const;  // most particles in one bucket (diagnostics, tests)
 
 private:
+  // f(q) for every active q > p within the cut-off of p (the 27 cells around it).
   template <class F>
   void forEachCandidate(std::size_t p, const Vec3<T>* x, F&& f) const;
 

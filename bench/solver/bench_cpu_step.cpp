@@ -4,7 +4,9 @@
 // steps after a warm-up of 5 and prints JSON.
 //   bench_cpu_step [--side 51] [--steps 50] [--threads 0 (all)] [--no-contacts] [--plates]
 //                  [--bond-fraction F] [--float] [--dt S (forced, even above the estimate)]
+//                  [--spacing-ratio 2.2] [--export scene.txt (for bench/compare)]
 #include <cstdio>
+#include <string>
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
@@ -27,7 +29,11 @@ void run(const pbpm::Scene& scene, int steps, int threads, bool contacts) {
   const double dt = scene.timestep.dt;
   sim.run(5);
   const double t1 = pbpm::bench::now(), c1 = pbpm::cpuSeconds();
-  sim.run(steps);
+  std::uint64_t builds = 0;
+  sim.run(steps, [&](const pbpm::Simulation<T>& x) {
+    builds += x.lastStep().neighboursRebuilt;
+    return true;
+  });
   const double elapsed = pbpm::bench::now() - t1, cpu = pbpm::cpuSeconds() - c1;
 
   pbpm::bench::Json j;
@@ -36,6 +42,7 @@ void run(const pbpm::Scene& scene, int steps, int threads, bool contacts) {
   j.num("particles", double(scene.particles.size()));
   j.num("bonds", double(scene.bonds.size()));
   j.num("contact_pairs_listed", double(sim.state().contacts.size()));
+  j.num("neighbour_builds_timed", double(builds));
   j.num("contacts_enabled", contacts ? 1 : 0);
   j.num("walls", double(scene.walls.size()));
   j.num("threads", threads);
@@ -73,6 +80,11 @@ int main(int argc, char** argv) {
   app.add_option("--bond-fraction", blk.bondFraction, "share of the lattice bonds kept")->check(CLI::Range(0.0, 1.0));
   app.add_flag("--float", useFloat, "single precision backend");
   app.add_option("--dt", forcedDt, "time step in s, used even above the critical estimate");
+  app.add_option("--spacing-ratio", blk.spacingRatio, "lattice spacing / R (2.2; below 2 neighbours overlap)");
+  std::string exportPath;
+  app.add_option("--export", exportPath,
+                 "also write the scene as text (particles, bonds, materials, dt) for the peer-code comparison "
+                 "(bench/compare)");
   CLI11_PARSE(app, argc, argv);
   if (threads <= 0) threads = tbb::info::default_concurrency();
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
@@ -91,6 +103,25 @@ int main(int argc, char** argv) {
   if (forcedDt > 0) {
     scene.timestep.dt = forcedDt;
     scene.timestep.allowAboveCritical = true;
+  }
+  if (!exportPath.empty()) {
+    std::FILE* f = std::fopen(exportPath.c_str(), "w");
+    if (!f) {
+      std::fprintf(stderr, "cannot write %s\n", exportPath.c_str());
+      return 2;
+    }
+    const pbpm::ParticleMaterial& m = scene.particleMaterials[0];
+    const pbpm::BondMaterial& bm = scene.bondMaterials[0];
+    std::fprintf(f, "dt %.17g\nmaterial %.17g %.17g %.17g\nbond_material %.17g %.17g %.17g %.17g\n", scene.timestep.dt,
+                 m.youngsModulus, m.poissonRatio, m.density, bm.youngsModulus, bm.poissonRatio, bm.normalStrength,
+                 bm.shearStrength);
+    std::fprintf(f, "particles %zu\n", scene.particles.size());
+    for (const pbpm::ParticleSpec& q : scene.particles)
+      std::fprintf(f, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", q.position.x, q.position.y, q.position.z, q.radius,
+                   q.velocity.x, q.velocity.y, q.velocity.z);
+    std::fprintf(f, "bonds %zu\n", scene.bonds.size());
+    for (const pbpm::BondSpec& b : scene.bonds) std::fprintf(f, "%u %u %.17g\n", b.i, b.j, b.radius);
+    if (std::fclose(f) != 0) return 2;
   }
   try {
     if (useFloat) run<float>(scene, steps, threads, !noContacts);

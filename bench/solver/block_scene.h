@@ -25,6 +25,7 @@ struct BlockBench {
   bool plates = false;        // two z-normal plates touching the block; the top one moves down
   double plateSpeed = 0.05;   // m/s
   double bondFraction = 1.0;  // share of the lattice bonds kept
+  double spacingRatio = 2.2;  // lattice spacing / R (below 2: neighbours overlap, contacts act)
 };
 
 inline Scene makeBenchBlock(const BlockBench& o) {
@@ -35,7 +36,7 @@ inline Scene makeBenchBlock(const BlockBench& o) {
   BlockSpec b;
   b.nx = b.ny = b.nz = o.side;
   b.radius = 130e-6;
-  b.spacing = 2.2 * b.radius;
+  b.spacing = o.spacingRatio * b.radius;
   b.jitter = 0.02 * b.spacing;
   b.bondReach = 1.5;
   b.bondRadius = 50e-6;

@@ -144,12 +144,23 @@ void CpuBackend<T>::rebuildNeighbours() {
   const std::size_t m = nl_.pairCount();
   s_.contacts.pair.assign(nl_.pairs().begin(), nl_.pairs().end());
   s_.contacts.shear.resize(m);
-  // History carried over by key: the old list is sorted by (i, j) as well.
-  parallelFor(m, [&](std::size_t k) {
-    const ParticlePair key = s_.contacts.pair[k];
-    const auto it = std::lower_bound(previous_.pair.begin(), previous_.pair.end(), key);
-    s_.contacts.shear[k] =
-        (it != previous_.pair.end() && *it == key) ? previous_.shear[it - previous_.pair.begin()] : zero3<T>();
+  // History carried over by key: both lists are sorted by (i, j), so each particle's segment of
+  // the new list is merged with its segment of the old one (the old list may be a checkpoint's:
+  // its segments are counted here, not taken from the last build).
+  const std::size_t n = p.size();
+  previousStart_.assign(n + 1, 0);
+  for (const ParticlePair& q : previous_.pair)
+    if (q.i < n) ++previousStart_[q.i + 1];
+  for (std::size_t i = 0; i < n; ++i) previousStart_[i + 1] += previousStart_[i];
+  const std::vector<std::uint32_t>& own = nl_.ownedStart();
+  parallelFor(n, [&](std::size_t i) {
+    std::uint32_t a = previousStart_[i];
+    const std::uint32_t aEnd = previousStart_[i + 1];
+    for (std::uint32_t k = own[i]; k < own[i + 1]; ++k) {
+      const std::uint32_t j = s_.contacts.pair[k].j;
+      while (a < aEnd && previous_.pair[a].j < j) ++a;
+      s_.contacts.shear[k] = (a < aEnd && previous_.pair[a].j == j) ? previous_.shear[a] : zero3<T>();
+    }
   });
   pairForce_.resize(m);
   pairTorqueI_.resize(m);

@@ -53,6 +53,7 @@ private:
 
   NeighbourList<T> nl_;
   ContactHistory<T> previous_;
+  std::vector<std::uint32_t> previousStart_;  // previous_'s pairs of particle i: [start[i], start[i+1])
   std::vector<Vec3<T>> pairForce_, pairTorqueI_, pairTorqueJ_;
 
   std::vector<std::uint8_t> leaving_;
