@@ -31,20 +31,26 @@ check "! ls '$dir' | grep -q tmp-" "temporary left behind"
 check '[ $? -eq 0 ]' "lattice run failed"
 check "grep -q 'ETA' '$dir/progress.txt'" "no progress/ETA on stderr"
 
-# SIGINT half way, then continue.
-"$bin" -q --scene "$scenes/bonded-lattice.toml" --out "$dir/int.h5" > "$dir/sum_int.txt" 2> "$dir/err_int.txt" &
-pid=$!
-sleep 1.5
-kill -INT $pid
-wait $pid; rc=$?
-check "[ $rc -eq 0 ]" "interrupted run exit $rc (expected 0): $(cat "$dir/err_int.txt")"
-check "grep -q 'interrupted' '$dir/err_int.txt'" "no interruption notice"
-check "grep -q 'stopped (interrupted)' '$dir/sum_int.txt'" "summary lacks 'interrupted'"
-check "[ -s '$dir/int.h5' ]" "interrupted run left no results file"
-"$bin" -q --restart "$dir/int.h5" --out "$dir/cont.h5" > "$dir/sum_cont.txt" 2> "$dir/err_cont.txt"
-check '[ $? -eq 0 ]' "restart failed: $(cat "$dir/err_cont.txt")"
-check "grep -q 'stopped (max_steps) at step 100000' '$dir/sum_cont.txt'" "continued run did not reach the end"
-check "cmp -s '$dir/ref.history.csv' '$dir/cont.history.csv'" "continued history differs from the uninterrupted one"
+# SIGINT half way, then continue: the continued history is the uninterrupted run's, byte for byte.
+# interrupted_restart BACKEND PREFIX DELAY REFERENCE_HISTORY
+interrupted_restart() {
+  local backend=$1 p=$2 delay=$3 ref=$4
+  "$bin" -q --backend "$backend" --scene "$scenes/bonded-lattice.toml" --out "$dir/${p}int.h5" \
+    > "$dir/${p}sum_int.txt" 2> "$dir/${p}err_int.txt" &
+  local pid=$!
+  sleep "$delay"
+  kill -INT $pid
+  wait $pid; local rc=$?
+  check "[ $rc -eq 0 ]" "[$backend] interrupted run exit $rc (expected 0): $(cat "$dir/${p}err_int.txt")"
+  check "grep -q 'interrupted' '$dir/${p}err_int.txt'" "[$backend] no interruption notice (did the run end before the SIGINT?)"
+  check "grep -q 'stopped (interrupted)' '$dir/${p}sum_int.txt'" "[$backend] summary lacks 'interrupted'"
+  check "[ -s '$dir/${p}int.h5' ]" "[$backend] interrupted run left no results file"
+  "$bin" -q --backend "$backend" --restart "$dir/${p}int.h5" --out "$dir/${p}cont.h5" > "$dir/${p}sum_cont.txt" 2> "$dir/${p}err_cont.txt"
+  check '[ $? -eq 0 ]' "[$backend] restart failed: $(cat "$dir/${p}err_cont.txt")"
+  check "grep -q 'stopped (max_steps) at step 100000' '$dir/${p}sum_cont.txt'" "[$backend] continued run did not reach the end"
+  check "cmp -s '$ref' '$dir/${p}cont.history.csv'" "[$backend] continued history differs from the uninterrupted one"
+}
+interrupted_restart cpu "" 1.5 "$dir/ref.history.csv"
 
 # --backend cuda: runs where a device exists, else exit 2 with a clear message.
 "$bin" -q --backend cuda --scene "$scenes/bond-modes-tension.toml" --out "$dir/g.h5" > /dev/null 2> "$dir/err_g.txt"; rc=$?
@@ -76,16 +82,7 @@ PY
   python3 "$dir/compare.py" "$dir/cf.history.csv" "$dir/gf.history.csv" float || fail=1
   # SIGINT + --restart on the GPU: the continued history is the uninterrupted CUDA run's, byte for byte.
   "$bin" -q --backend cuda --scene "$scenes/bonded-lattice.toml" --out "$dir/gref.h5" > /dev/null 2>&1
-  "$bin" -q --backend cuda --scene "$scenes/bonded-lattice.toml" --out "$dir/gint.h5" > /dev/null 2> "$dir/err_gint.txt" &
-  pid=$!
-  sleep 1.0
-  kill -INT $pid
-  wait $pid; rc=$?
-  check "[ $rc -eq 0 ]" "interrupted cuda run exit $rc: $(cat "$dir/err_gint.txt")"
-  check "grep -q 'interrupted' '$dir/err_gint.txt'" "the cuda run finished before the SIGINT (no interruption to restart from)"
-  "$bin" -q --backend cuda --restart "$dir/gint.h5" --out "$dir/gcont.h5" > /dev/null 2> "$dir/err_gcont.txt"
-  check '[ $? -eq 0 ]' "cuda restart failed: $(cat "$dir/err_gcont.txt")"
-  check "cmp -s '$dir/gref.history.csv' '$dir/gcont.history.csv'" "continued cuda history differs from the uninterrupted one"
+  interrupted_restart cuda g 1.0 "$dir/gref.history.csv"
 fi
 [ $fail -eq 0 ] && echo "bpm-run end to end: outputs, summary, progress, SIGINT + restart (identical history) all pass"
 exit $fail
