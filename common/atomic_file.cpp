@@ -41,7 +41,7 @@ void closeChecked(int fd, const std::string& shownAs) {
 }  // namespace
 
 void writeFileChecked(const std::filesystem::path& path, std::string_view bytes, const std::string& shownAs) {
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
   if (fd < 0) failWrite(shownAs, "create '" + path.string() + "'", errno);
   const char* p = bytes.data();
   std::size_t left = bytes.size();

@@ -24,9 +24,9 @@ private:
   bool committed_ = false;
 };
 
-// An output folder made for a program's outputs: created (with its parents) if missing, and
-// removed again, when it was created here and is still empty, unless keep() was called (a failed
-// run leaves no empty folder behind).
+// An output folder made for a program's outputs: created (with its parents) if missing, and the
+// folder itself removed again, when it was created here and is still empty, unless keep() was
+// called (a failed run leaves no empty output folder behind; parents it created stay).
 class OutputFolder {
 public:
   explicit OutputFolder(std::filesystem::path dir);

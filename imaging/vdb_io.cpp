@@ -1,7 +1,7 @@
 #include "imaging/vdb_io.h"
 #include "imaging/vdb_write.h"
 
-#include <openvdb/io/Stream.h>
+#include <openvdb/io/Archive.h>
 #include <openvdb/openvdb.h>
 #include <tbb/parallel_for.h>
 
@@ -200,21 +200,32 @@ void writeMasksVdb(const std::string& path, const std::vector<NamedMask>& masks,
   meta.insertMeta("creator", openvdb::StringMetadata("PelletBPM"));
   for (const auto& [k, v] : opt.meta) meta.insertMeta(k, openvdb::StringMetadata(v));
   AtomicOutput out(path);
-  writeVdbChecked(out.tmp().string(), openvdb::GridCPtrVec(grids.begin(), grids.end()), meta, path);
+  writeVdbChecked(out.tmp().string(), openvdb::GridCPtrVec(grids.begin(), grids.end()), meta, path,
+                  openvdb::io::COMPRESS_BLOSC);
   out.commit();
 }
 
+namespace {
+// io::File's own layout (grid offsets for random access and delayed loading) written into a stream
+// owned here: Archive's seekable write is protected, io::Stream's public one is not seekable.
+class SeekableArchive : public openvdb::io::Archive {
+public:
+  openvdb::io::Archive::Ptr copy() const override { return std::make_shared<SeekableArchive>(*this); }
+  void writeTo(std::ostream& os, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta) const {
+    Archive::write(os, grids, /*seekable=*/true, meta);
+  }
+};
+}  // namespace
+
 void writeVdbChecked(const std::string& written, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta,
-                     const std::string& target) {
+                     const std::string& target, std::uint32_t compression) {
   initVdb();
   errno = 0;
   std::ofstream os(written, std::ios::binary | std::ios::trunc);
   if (!os) throw OutputError(target + ": cannot create '" + written + "' (" + std::strerror(errno) + ")");
-  {
-    openvdb::io::Stream archive(os);
-    archive.setCompression(openvdb::io::COMPRESS_BLOSC);
-    archive.write(grids, meta);
-  }
+  SeekableArchive archive;
+  archive.setCompression(compression);
+  archive.writeTo(os, grids, meta);
   os.flush();
   const int err = errno;
   os.close();

@@ -229,7 +229,8 @@ void writeVoxelGrids(const std::filesystem::path& path, const VoxelGrids& grids)
   if (grids.flux) v.push_back(grids.flux);
   if (v.empty()) throw InputError("writeVoxelGrids '" + path.string() + "': no grids were built");
   AtomicOutput out(path);
-  writeVdbChecked(out.tmp().string(), v, openvdb::MetaMap(), path.string());
+  writeVdbChecked(out.tmp().string(), v, openvdb::MetaMap(), path.string(),
+                  openvdb::io::Archive::DEFAULT_COMPRESSION_FLAGS);
   out.commit();
 }
 

@@ -104,22 +104,21 @@ bool ResultsWriter::wants(const std::string& name) const {
   return !fields_ || std::find(fields_->begin(), fields_->end(), name) != fields_->end();
 }
 
+void ResultsWriter::requireKnownFields(const std::vector<std::string>& extra) const {
+  if (!fields_) return;
+  const std::vector<std::string> known = optionalSnapshotFields(mechanicsFields_, extra);
+  for (const std::string& n : *fields_)
+    if (std::find(known.begin(), known.end(), n) == known.end()) {
+      std::string list;
+      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+      throw InputError("output.snapshot_fields: '" + n + "' is not a snapshot field of this run; expected some of: " + list +
+                       " (position, radius, mass, flags and the bonds' radius and broken flag are always written)");
+    }
+}
+
 void ResultsWriter::snapshot(const State<double>& s, const std::vector<FieldRef>& particleFields,
                              const std::vector<FieldRef>& bondFields) {
   const std::size_t index = snapshots_.size();
-  if (index == 0 && fields_) {  // every requested field must be one this run has
-    std::vector<std::string> extra;
-    for (const FieldRef& f : particleFields) extra.push_back(f.name);
-    for (const FieldRef& f : bondFields) extra.push_back(f.name);
-    const std::vector<std::string> known = optionalSnapshotFields(mechanicsFields_, extra);
-    for (const std::string& n : *fields_)
-      if (std::find(known.begin(), known.end(), n) == known.end()) {
-        std::string list;
-        for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-        throw InputError("output.snapshot_fields: '" + n + "' is not a snapshot field of this run; expected some of: " + list +
-                         " (position, radius, mass, flags and the bonds' radius and broken flag are always written)");
-      }
-  }
   const std::string name = snapshotName(index);
   Hid g = group(file_, name);
   scalarAttr<double>(g, "time", s.time);

@@ -113,12 +113,16 @@ public:
                 const std::vector<FieldRef>& bondFields = {});
   // Copies the snapshots of another results file (a restart's): those with step <= maxStep for
   // which keep(step, time) is true (a continued run drops the off-schedule one written at the stop).
-  // The copies are listed with the given field names (those of this run's snapshots).
+  // Each copy is listed with the datasets it holds.
   void copySnapshots(const std::string& from, std::uint64_t maxStep,
                      const std::function<bool(std::uint64_t, double)>& keep);
   // Whether the snapshots hold the optional field `name` (OutputSettings::snapshotFields): the
   // run skips computing those they do not.
   bool wants(const std::string& name) const;
+  // InputError unless every name of OutputSettings::snapshotFields is one of this run's optional
+  // fields (the mechanics ones when it has mechanics, and `extra`: its FieldRefs' names). The
+  // runners call it before the first step, fresh runs and restarts alike.
+  void requireKnownFields(const std::vector<std::string>& extra) const;
   const std::vector<SnapshotInfo>& snapshots() const { return snapshots_; }
 
   // (Re)writes /history, /events and /checkpoint, then flushes the file to disk so that it is a

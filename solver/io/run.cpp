@@ -315,6 +315,11 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   std::optional<ResultsWriter> writer;
   State<double> buffer;  // float runs: the state in double for the writer
   writer.emplace(h5.tmp().string(), info, inDouble(sim.state(), buffer));
+  {  // output.snapshot_fields must name fields this run has, checked before the first step
+    std::vector<std::string> names;
+    for (const FieldRef& f : fields()) names.push_back(f.name);
+    writer->requireKnownFields(names);
+  }
   const bool elastic = cfg.output.elasticEnergy;
   const double fSignificant = significantContactForce(cfg);
   const OutputSettings& out = cfg.output;
@@ -351,9 +356,12 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
       sum.transportSeconds += std::chrono::duration<double>(Clock::now() - s1).count();
     }
     progress.advance();
-    if (sum.energyWarning.empty() && !sim.energyWarning().empty()) {  // said once, when first seen
-      sum.energyWarning = sim.energyWarning();
-      std::fprintf(stderr, "\nbpm-run: warning: %s\n", sum.energyWarning.c_str());
+    if (sim.energyWarning().size() > sum.energyWarning.size()) {  // each warning said once, when first seen
+      const std::string& all = sim.energyWarning();
+      std::string added = all.substr(sum.energyWarning.size());
+      if (added.starts_with("; ")) added.erase(0, 2);
+      sum.energyWarning = all;
+      std::fprintf(stderr, "\nbpm-run: warning: %s\n", added.c_str());
     }
     reason = Progress::cancelled() ? "interrupted" : stopReason(cfg, sim, ct);
     const std::uint64_t step = sim.stepCount();

@@ -147,6 +147,11 @@ RunSummary runTransport(const RunOptions& opt, const RunConfig& cfg, std::option
   TransportSnapshotFields fields;
   std::optional<ResultsWriter> writer;
   writer.emplace(h5.tmp().string(), info, mech);
+  {  // output.snapshot_fields must name fields this run has, checked before the first step
+    std::vector<std::string> names;
+    for (const FieldRef& f : fields.particle(st)) names.push_back(f.name);
+    writer->requireKnownFields(names);
+  }
   const OutputSettings& out = cfg.output;
   if (!cp) st.lastLimit = limit.dt;
   const auto snapshot = [&] {

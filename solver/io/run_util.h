@@ -34,7 +34,7 @@ inline std::string fmt(const char* f, double v) {
 
 // A continued run: the earlier run wrote a record and a snapshot where it stopped; off the
 // schedule, they are left out of the continued series, so that it is the uninterrupted run's.
-// Copies the scheduled snapshots of `from` (listed with `fields`) up to `step`.
+// Copies the scheduled snapshots of `from` up to `step`.
 inline void continueOutputs(const OutputSettings& out, double dt, std::uint64_t step, double t, HistoryTable& history,
                             ResultsWriter& writer, const std::string& from) {
   const auto scheduled = [dt](std::uint64_t every, double everyTime, std::uint64_t s, double ts) {

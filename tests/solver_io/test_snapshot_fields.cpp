@@ -144,6 +144,15 @@ TEST(SnapshotFields, RestartWithAnotherSelectionListsWhatEachSnapshotHolds) {
   ASSERT_NE(s3, std::string::npos);
   EXPECT_EQ(x.substr(s1, s3 - s1).find("\"velocity\""), std::string::npos);
   EXPECT_NE(x.substr(s3, s4 - s3).find("\"velocity\""), std::string::npos);
+  // A restart's scene may change [output]; a name it does not have is refused before the first
+  // step, as in a fresh run.
+  try {
+    run(scene("typo.toml", "snapshot_fields = [\"velocty\"]"), "typo.h5", "half.h5");
+    ADD_FAILURE() << "a restart with an unknown snapshot field ran";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'velocty' is not a snapshot field"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir() / "typo.h5"));
 }
 
 TEST(SnapshotFields, BadSettingsAreInputErrors) {
