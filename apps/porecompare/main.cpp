@@ -10,9 +10,11 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <tuple>
+#include <vector>
 
 #include "analysis/compression.h"
 #include "analysis/distance.h"
@@ -158,6 +160,13 @@ int main(int argc, char** argv) {
     if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
       throw InputError("--out '" + out + "': exists and is not a folder");
     OutputFolder folder(dir);  // removed again if the run fails before writing into it
+    // Every output is written aside and all are committed together at the end: a failure (a full
+    // disk while writing the report) leaves none of them.
+    std::vector<std::unique_ptr<AtomicOutput>> staged;
+    const auto stage = [&](const std::filesystem::path& path, const std::string& text) {
+      staged.push_back(std::make_unique<AtomicOutput>(path));
+      staged.back()->write(text);
+    };
     for (const char* f : {"metrics.json", "report.html", "force_displacement.csv"})
       requireWritableParent(dir / f, "--out");
 
@@ -328,11 +337,12 @@ int main(int argc, char** argv) {
                         c.brokenFraction[k], c.contactFraction[k]);
           text += line;
         }
-        writeFileAtomically(dir / "force_displacement.csv", text);
+        stage(dir / "force_displacement.csv", text);
       }
     }
-    app::emitReport(j, (dir / "metrics.json").string());
-    if (printJson && app::gGlobal.quiet) std::fputs((j.dump(2) + "\n").c_str(), stdout);
+    const std::string metrics = j.dump(2) + "\n";
+    if (!app::gGlobal.quiet || printJson) std::fputs(metrics.c_str(), stdout);
+    stage(dir / "metrics.json", metrics);
 
     // report.html: one self-contained file (inline SVG plots, embedded PNG slices).
     using report::Series;
@@ -426,7 +436,8 @@ int main(int argc, char** argv) {
                               "particles with a significant particle-particle force", "strain", "fraction");
     }
     html << "</body></html>\n";
-    writeFileAtomically(dir / "report.html", html.str());
+    stage(dir / "report.html", html.str());
+    for (const auto& o : staged) o->commit();
     folder.keep();
     return kExitOk;
   });

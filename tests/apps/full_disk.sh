@@ -51,6 +51,8 @@ for kb in 16 100 300; do
 done
 # porecompare (metrics.json, report.html with images)
 limited 2 "porecompare" "$pc" -q --mask "$dir/in/mask.vdb" --structure "$dir/in/s.h5" --out "$out/cmp"
+# metrics.json (~20 kB) fits, report.html (~290 kB) does not: neither is left
+limited 100 "porecompare report" "$pc" -q --mask "$dir/in/mask.vdb" --structure "$dir/in/s.h5" --out "$out/cmp"
 # With no limit the same commands succeed (the limit, not the command, made them fail).
 rm -rf "$out"; mkdir -p "$out"
 "$ct2bpm" -q phantom --sample --out "$out/ct.nii.gz" && "$ct2bpm" -q mask --ct "$out/ct.nii.gz" --out "$out/m.vdb" &&
