@@ -24,7 +24,7 @@ add_library(pbpm_imaging_base STATIC volume.cpp)
 target_link_libraries(pbpm_imaging_base PUBLIC pelletbpm_common)
 
 if(PELLETBPM_IMAGING)
-  pbpm_imaging_lib(pbpm_ct_io SOURCES ct_io.cpp ct_headers.cpp ct_tiff.cpp ct_voxels.cpp DEPS pbpm_imaging_base ${ITK_LIBRARIES})
+  pbpm_imaging_lib(pbpm_ct_io SOURCES ct_io.cpp ct_write.cpp ct_headers.cpp ct_tiff.cpp ct_voxels.cpp DEPS pbpm_imaging_base ${ITK_LIBRARIES})
 endif()
 pbpm_imaging_lib(pbpm_binarize SOURCES binarize.cpp DEPS pbpm_imaging_base)
 pbpm_imaging_lib(pbpm_phantom SOURCES phantom.cpp phantom_chips.cpp DEPS pbpm_imaging_base)

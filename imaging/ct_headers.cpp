@@ -2,13 +2,17 @@
 // and NRRD header scanners, slice lists of TIFF stacks, and the hand-written .mhd writer.
 #include "imaging/ct_headers.h"
 
+#include <zlib.h>
+
+
 #include <algorithm>
 #include <bit>
 #include <charconv>
 #include <cmath>
-#include <sstream>
 #include <fstream>
 #include <regex>
+#include <sstream>
+#include <vector>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -249,6 +253,38 @@ std::vector<std::string> patternSlices(const std::string& pattern, int first, in
                       " are missing (" + list + (missing.size() > 5 ? ", ..." : "") + "); expected every slice of the range");
   }
   return out;
+}
+
+Inflated inflateFile(const std::string& file, std::uintmax_t offset, void* dst, std::size_t need, bool toEnd) {
+  Inflated r;
+  std::ifstream in(file, std::ios::binary);
+  in.seekg(std::streamoff(offset));
+  z_stream z{};
+  if (!in || inflateInit2(&z, 15 + 32) != Z_OK) return r;  // 15 + 32: zlib or gzip, by its header
+  std::vector<unsigned char> buf(1 << 20), sink;
+  int rc = Z_OK;
+  while (rc == Z_OK && (r.bytes < need || toEnd)) {
+    if (z.avail_in == 0) {
+      in.read(reinterpret_cast<char*>(buf.data()), std::streamsize(buf.size()));
+      z.avail_in = unsigned(in.gcount());
+      z.next_in = buf.data();
+      if (z.avail_in == 0) break;
+    }
+    if (r.bytes < need) {  // into dst
+      z.next_out = static_cast<unsigned char*>(dst) + r.bytes;
+      z.avail_out = unsigned(std::min<std::uintmax_t>(need - r.bytes, 1u << 30));
+    } else {  // past what dst takes: counted only
+      sink.resize(1 << 20);
+      z.next_out = sink.data();
+      z.avail_out = unsigned(sink.size());
+    }
+    const unsigned before = z.avail_out;
+    rc = inflate(&z, Z_NO_FLUSH);
+    r.bytes += before - z.avail_out;
+  }
+  r.complete = rc == Z_STREAM_END;
+  inflateEnd(&z);
+  return r;
 }
 
 // MetaImage with a separate .raw written by hand: ITK's writer would name the data file after

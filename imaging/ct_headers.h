@@ -81,7 +81,17 @@ std::vector<std::string> folderSlices(const std::string& dir, int first, int las
 // Files named by a printf pattern with one %d, %Nd or %0Nd, over [first, last] (-1: detect).
 std::vector<std::string> patternSlices(const std::string& pattern, int first, int last);
 
-// ---- writing (ct_headers.cpp) -----------------------------------------------------------------
+// ---- compressed data (ct_headers.cpp) ---------------------------------------------------------
+// Inflates the zlib or gzip stream that starts at `offset` of `file`: its first `need` bytes into
+// `dst` (null with need = 0), and with `toEnd` on to the stream's end (the rest counted, not kept).
+// `complete`: the stream ended, with a valid checksum, within what was inflated.
+struct Inflated {
+  std::uintmax_t bytes = 0;
+  bool complete = false;
+};
+Inflated inflateFile(const std::string& file, std::uintmax_t offset, void* dst, std::size_t need, bool toEnd);
+
+// ---- writing (ct_headers.cpp, ct_write.cpp) ---------------------------------------------------
 // MetaImage header `target` (.mhd) with its data in <base>.raw next to it, both atomic.
 void writeMhd(const AnyVolume& v, const std::filesystem::path& target);
 

@@ -7,8 +7,8 @@
 // (MetaImage/NRRD text keys, NIfTI units, TIFF tags), and data sizes are checked against the
 // header before reading, since several ITK readers return short data without an error.
 //
-// This file holds everything that uses ITK (its headers are included only here): the ITK readers,
-// then the public API. The ITK-free parts (text helpers, header scanners, the TIFF tag walker,
+// This file holds the ITK readers, then loadVolume; writeVolume is in ct_write.cpp (ITK's headers
+// are included only in these two files). The ITK-free parts (text helpers, header scanners, the TIFF tag walker,
 // slice lists, voxel buffers, raw data, the voxel-size choice, the .mhd writer) are in
 // ct_headers.h (ct_headers.cpp, ct_tiff.cpp, ct_voxels.cpp).
 #include "imaging/ct_io.h"
@@ -20,7 +20,6 @@
 #include <itkNrrdImageIO.h>
 #include <itkTIFFImageIO.h>
 #include <tbb/parallel_for.h>
-#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -32,12 +31,10 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <regex>
-#include <sstream>
 
-#include "common/atomic_file.h"
 #include "common/error.h"
 #include "imaging/ct_headers.h"
+#include "imaging/ct_itk.h"
 
 namespace fs = std::filesystem;
 
@@ -83,17 +80,6 @@ struct Header {
   bool hasSpacing = false;                  // the header really carries the spacing
   std::string badSpacing;                   // a header spacing that is not a voxel size: "<format> <key> '<value>'"
 };
-
-// The informative part of an ITK exception: its last line, without "ITK ERROR: Class(0x..): "
-// and library trace prefixes such as "[nrrd] ".
-std::string itkMessage(const itk::ExceptionObject& e) {
-  std::string last;
-  std::istringstream lines(e.GetDescription());
-  for (std::string l; std::getline(lines, l);)
-    if (!trim(l).empty()) last = trim(l);
-  static const std::regex prefix(R"(^(ITK ERROR: \w+\(0x[0-9a-fA-F]+\): |\[\w+\] )+)");
-  return std::regex_replace(last, prefix, "");
-}
 
 // Optional steps of a read: `check` runs after the header is read, `header` after that (it
 // settles the voxel size, so a missing one fails before a long read); `read` may read the voxels
@@ -216,33 +202,6 @@ std::function<void(itk::ImageIOBase&)> dataSizeCheck(const std::string& dataFile
   };
 }
 
-// Inflates the zlib (or gzip) stream at `offset` of `file` into dst; returns the bytes written
-// (at most `need`).
-std::size_t inflateInto(const std::string& file, std::uintmax_t offset, void* dst, std::size_t need) {
-  std::ifstream in(file, std::ios::binary);
-  in.seekg(std::streamoff(offset));
-  z_stream z{};
-  if (!in || inflateInit2(&z, 15 + 32) != Z_OK) return 0;
-  std::vector<unsigned char> buf(1 << 20);
-  std::size_t got = 0;
-  int rc = Z_OK;
-  while (rc == Z_OK && got < need) {
-    if (z.avail_in == 0) {
-      in.read(reinterpret_cast<char*>(buf.data()), std::streamsize(buf.size()));
-      z.avail_in = unsigned(in.gcount());
-      z.next_in = buf.data();
-      if (z.avail_in == 0) break;
-    }
-    z.next_out = static_cast<unsigned char*>(dst) + got;
-    z.avail_out = unsigned(std::min<std::size_t>(need - got, 1u << 30));
-    const unsigned before = z.avail_out;
-    rc = inflate(&z, Z_NO_FLUSH);
-    got += before - z.avail_out;
-  }
-  inflateEnd(&z);
-  return got;
-}
-
 AnyVolume readMeta(const std::string& path, Header& h, ReadHooks hooks, Progress* progress) {
   const auto mh = scanMetaHeader(path);
   h.hasSpacing = mh.hasSpacing;
@@ -251,7 +210,7 @@ AnyVolume readMeta(const std::string& path, Header& h, ReadHooks hooks, Progress
   if (!mh.dataFile.empty() && mh.compressed)  // inflated here: ITK would zero-fill a short stream
     hooks.read = [mh, path](itk::ImageIOBase& io, void* dst) {
       const std::size_t need = io.GetImageSizeInBytes();
-      const std::size_t got = inflateInto(mh.dataFile, mh.dataOffset, dst, need);
+      const std::size_t got = std::size_t(inflateFile(mh.dataFile, mh.dataOffset, dst, need, false).bytes);
       if (got < need)
         fail(mh.dataFile, "inflates to " + std::to_string(got) + " bytes of voxel data; the header" +
                               (mh.dataFile == path ? "" : " '" + path + "'") + " expects " + std::to_string(need) +
@@ -520,112 +479,6 @@ AnyVolume loadVolume(const std::string& path, const LoadOptions& opt, Progress* 
   setGeometry(v, voxel, tiff ? Header{} : h);
   requireFinite(v, path);
   return v;
-}
-
-// ITK's MetaImage and NIfTI writers print a failed write (disk full) and return normally, leaving a
-// truncated file: the written file is checked before it is committed. MetaImage: the voxel bytes
-// after its header; .nii: the bytes after the 352-byte header; .nii.gz: the whole gzip stream
-// inflates, to its checksum, to header + voxels. (The NRRD and TIFF writers throw instead.)
-static void requireCompleteVolume(const fs::path& written, const std::string& ext, std::uintmax_t dataBytes,
-                           const std::string& target) {
-  const auto bad = [&](const std::string& why) {
-    throw OutputError(target + ": the written volume is incomplete (" + why +
-                      "): the disk is full or failed; nothing was written under this name");
-  };
-  std::error_code ec;
-  const std::uintmax_t size = fs::file_size(written, ec);
-  if (ec) bad("cannot read its size: " + ec.message());
-  if (ext == ".mha") {
-    MetaHeader mh;
-    try {
-      mh = scanMetaHeader(written.string());
-    } catch (const InputError& e) {
-      bad(e.what());
-    }
-    if (mh.dataFile.empty() || mh.compressed || size < mh.dataOffset || size - mh.dataOffset < dataBytes)
-      bad(std::to_string(size) + " bytes, expected a header and " + std::to_string(dataBytes) + " voxel bytes");
-  } else if (ext == ".nii") {
-    if (size < 352 + dataBytes) bad(std::to_string(size) + " bytes, expected " + std::to_string(352 + dataBytes));
-  } else if (ext == ".nii.gz") {
-    std::ifstream in(written, std::ios::binary);
-    z_stream z{};
-    if (!in || inflateInit2(&z, 15 + 16) != Z_OK) bad("cannot be opened");
-    std::vector<unsigned char> buf(1 << 20), sink(1 << 20);
-    std::uintmax_t out = 0;
-    int rc = Z_OK;
-    while (rc == Z_OK) {
-      if (z.avail_in == 0) {
-        in.read(reinterpret_cast<char*>(buf.data()), std::streamsize(buf.size()));
-        z.avail_in = unsigned(in.gcount());
-        z.next_in = buf.data();
-        if (z.avail_in == 0) break;
-      }
-      z.next_out = sink.data();
-      z.avail_out = unsigned(sink.size());
-      rc = inflate(&z, Z_NO_FLUSH);
-      out += sink.size() - z.avail_out;
-    }
-    inflateEnd(&z);
-    if (rc != Z_STREAM_END) bad("its gzip stream ends early or fails its checksum after " + std::to_string(out) + " bytes");
-    if (out < 352 + dataBytes) bad("inflates to " + std::to_string(out) + " bytes, expected " + std::to_string(352 + dataBytes));
-  }
-}
-
-void writeVolume(const AnyVolume& v, const std::string& path) {
-  const fs::path target(path);
-  const std::string ext = extensionOf(target);
-  requireWritableParent(target, "output volume");
-  const GridGeometry& g = geometryOf(v);
-  if (g.count() == 0 || !(g.voxel_size > 0)) throw InputError(path + ": volume to write is empty or has no voxel size");
-  if (ext == ".mhd") {
-    requireWritableParent(target.parent_path() / (baseName(target) + ".raw"), "output volume's data file");
-    writeMhd(v, target);
-    return;
-  }
-  itk::ImageIOBase::Pointer io;
-  if (ext == ".mha") io = itk::MetaImageIO::New();
-  else if (ext == ".nrrd") io = itk::NrrdImageIO::New();
-  else if (ext == ".nii" || ext == ".nii.gz") io = itk::NiftiImageIO::New();
-  else if (ext == ".tif" || ext == ".tiff") io = itk::TIFFImageIO::New();
-  else
-    throw InputError(path + ": unknown output format '" + ext + "'; expected .mha, .mhd, .nrrd, .nii, .nii.gz, .tif or .tiff");
-  static const IOC comp[] = {IOC::UCHAR, IOC::USHORT, IOC::SHORT, IOC::FLOAT};
-  io->SetNumberOfDimensions(3);
-  for (unsigned d = 0; d < 3; ++d) {
-    io->SetDimensions(d, unsigned(g.dims[d]));
-    io->SetSpacing(d, g.voxel_size * 1e3);
-    io->SetOrigin(d, g.origin[d] * 1e3);
-  }
-  io->SetComponentType(comp[v.index()]);
-  io->SetPixelType(itk::IOPixelEnum::SCALAR);
-  io->SetNumberOfComponents(1);
-  itk::ImageIORegion region(3);
-  for (unsigned d = 0; d < 3; ++d) {
-    region.SetIndex(d, 0);
-    region.SetSize(d, unsigned(g.dims[d]));
-  }
-  io->SetIORegion(region);
-  AtomicOutput out(target);
-  // NIfTI picks compression from a name ending in .nii.gz, which AtomicOutput's temporary name
-  // ("x.nii.tmp-PID.gz") breaks: write under a name that keeps the double extension first.
-  const fs::path itkName = ext == ".nii.gz" ? target.parent_path() / (baseName(target) + ".tmp-" +
-                                                                      std::to_string(::getpid()) + ".nii.gz")
-                                            : out.tmp();
-  try {
-    io->SetFileName(itkName.string());
-    io->Write(std::visit([](const auto& x) -> const void* { return x.data.data(); }, v));
-    requireCompleteVolume(itkName, ext, std::uintmax_t(g.count()) * voxelBytes(v), path);
-    if (itkName != out.tmp()) fs::rename(itkName, out.tmp());
-  } catch (const itk::ExceptionObject& e) {
-    std::error_code ec;
-    fs::remove(itkName, ec);
-    throw OutputError(path + ": cannot write the volume (" + itkMessage(e) + ")");
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(itkName, ec);
-    throw;
-  }
-  out.commit();
 }
 
 }  // namespace pbpm
