@@ -38,8 +38,8 @@ void closeChecked(int fd, const std::string& shownAs) {
   if (::close(fd) != 0 && errno != EINTR) failWrite(shownAs, "close the file", errno);
 }
 
-}  // namespace
-
+// `bytes` into `path` (created or truncated) with checked write(2) calls; any failure (disk full:
+// ENOSPC, EDQUOT, EIO) is an OutputError naming `shownAs` and the reason. The fsync is commit()'s.
 void writeFileChecked(const std::filesystem::path& path, std::string_view bytes, const std::string& shownAs) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
   if (fd < 0) failWrite(shownAs, "create '" + path.string() + "'", errno);
@@ -56,14 +56,11 @@ void writeFileChecked(const std::filesystem::path& path, std::string_view bytes,
     p += n;
     left -= std::size_t(n);
   }
-  if (::fsync(fd) != 0) {
-    const int err = errno;
-    ::close(fd);
-    failWrite(shownAs, "write the file to the disk (fsync)", err);
-  }
   closeChecked(fd, shownAs);
 }
 
+// fsync of an existing file (OutputError naming `shownAs`): a file another library wrote is on the
+// disk, or its write error shows here.
 void syncFile(const std::filesystem::path& path, const std::string& shownAs) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) failWrite(shownAs, "open '" + path.string() + "' to sync it", errno);
@@ -74,6 +71,8 @@ void syncFile(const std::filesystem::path& path, const std::string& shownAs) {
   }
   closeChecked(fd, shownAs);
 }
+
+}  // namespace
 
 void AtomicOutput::write(std::string_view bytes) const { writeFileChecked(tmp_, bytes, target_.string()); }
 

@@ -13,7 +13,7 @@ public:
   ~AtomicOutput();  // removes the temporary unless commit() was called
   const std::filesystem::path& tmp() const { return tmp_; }
   const std::filesystem::path& target() const { return target_; }
-  // The whole content under tmp(): checked writes, then fsync (writeFileChecked).
+  // The whole content under tmp() with checked writes (commit() syncs it).
   void write(std::string_view bytes) const;
   // fsync(tmp) -- a file another library wrote is on the disk or the error shows here -- then
   // rename tmp -> target and fsync the folder. OutputError naming the target on any failure.
@@ -40,11 +40,6 @@ private:
   bool created_ = false, keep_ = false;
 };
 
-// Writes `bytes` to `path` (created or truncated) with checked write(2) calls and fsyncs it; any
-// failure (disk full: ENOSPC, EDQUOT, EIO) is an OutputError naming `shownAs` and the reason.
-void writeFileChecked(const std::filesystem::path& path, std::string_view bytes, const std::string& shownAs);
-// fsync of an existing file (OutputError naming `shownAs`).
-void syncFile(const std::filesystem::path& path, const std::string& shownAs);
 // AtomicOutput + write + commit: `text` is under `path` in full, or nothing is.
 void writeFileAtomically(const std::filesystem::path& path, std::string_view text);
 

@@ -77,7 +77,8 @@ void Simulation<T>::checkBlowup() {
   const BlowupSettings& b = scene_.blowup;
   const bool finite = std::isfinite(ke), fast = stats_.maxStepOverRadius > b.maxStepOverRadius,
              spinning = stats_.maxRotationPerStep > b.maxRotationPerStep;
-  if (finite && !spinning && stats_.maxRotationPerStep > b.rotationWarnPerStep && rotationWarning_.empty()) {
+  if (finite && !spinning && stats_.maxRotationPerStep > b.rotationWarnPerStep && !rotationWarned_) {
+    rotationWarned_ = true;
     std::ostringstream o;
     o.precision(4);
     o << "a particle rotated " << stats_.maxRotationPerStep << " rad in one step at step " << state_.step
@@ -85,8 +86,7 @@ void Simulation<T>::checkBlowup() {
       << " rad: it spun up during the run; the rotation update gains energy at this rate (dt = " << scene_.timestep.dt
       << " s; a step of " << kMaxRotationPerStep * scene_.timestep.dt / stats_.maxRotationPerStep
       << " s would keep it at the estimate's " << kMaxRotationPerStep << " rad)";
-    rotationWarning_ = o.str();
-    energyWarning_ += (energyWarning_.empty() ? "" : "; ") + rotationWarning_;
+    energyWarning_ += (energyWarning_.empty() ? "" : "; ") + o.str();
   }
   double total = ke;
   if (finite && !fast && state_.step % static_cast<std::uint64_t>(b.energyCheckEvery) == 0)

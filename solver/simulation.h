@@ -134,8 +134,7 @@ private:
   std::vector<RemovalEvent> removed_;
   double energyBudget_ = 0;  // J: initial energy + floor + work put in so far
   std::string energyWarning_;     // the warnings below, "; "-joined
-  std::string rotationWarning_;   // a particle spun above blowup.rotationWarnPerStep (once)
-  bool energyWarned_ = false;
+  bool energyWarned_ = false, rotationWarned_ = false;  // each warning is given once
 };
 
 // History columns (one entry per record() call), for history.csv and results.h5 /history.

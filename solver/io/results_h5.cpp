@@ -100,9 +100,11 @@ ResultsWriter::~ResultsWriter() {
   if (file_ >= 0) H5Fclose(file_);
 }
 
-bool ResultsWriter::wants(const std::string& name) const {
-  return !fields_ || std::find(fields_->begin(), fields_->end(), name) != fields_->end();
+bool snapshotFieldWanted(const std::optional<std::vector<std::string>>& selection, const std::string& name) {
+  return !selection || std::find(selection->begin(), selection->end(), name) != selection->end();
 }
+
+bool ResultsWriter::wants(const std::string& name) const { return snapshotFieldWanted(fields_, name); }
 
 void ResultsWriter::requireKnownFields(const std::vector<std::string>& extra) const {
   if (!fields_) return;

@@ -97,6 +97,9 @@ struct SnapshotInfo {
   std::vector<SnapshotField> particle, bond;  // every dataset it holds, read back from the file
 };
 
+// Whether a snapshot selection (OutputSettings::snapshotFields; nullopt: every field) holds `name`.
+bool snapshotFieldWanted(const std::optional<std::vector<std::string>>& selection, const std::string& name);
+
 // The optional snapshot fields of a run: the mechanics ones (when it has mechanics) and its
 // FieldRefs' names, in the order they are written.
 std::vector<std::string> optionalSnapshotFields(bool mechanics, const std::vector<std::string>& extra);

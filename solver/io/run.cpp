@@ -268,12 +268,11 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   CoupledTransport<T>* const ct = coupled ? &*coupled : nullptr;
   std::vector<double> fragmentField;  // the snapshot's per-particle fragment id (-1: removed)
   ContactForceCache contactForces;    // and its particle-particle contact force sum (N)
-  const auto wanted = [&](const char* name) {  // output.snapshot_fields (absent: every field)
-    const auto& w = cfg.output.snapshotFields;
-    return !w || std::find(w->begin(), w->end(), name) != w->end();
-  };
   std::vector<double> none;
-  const auto fields = [&] {  // the fields not wanted are listed (names known to the writer), not computed
+  // The fields not wanted (output.snapshot_fields) are listed (their names known to the writer),
+  // not computed; compute = false lists them all without computing any (the names alone).
+  const auto fields = [&](bool compute = true) {
+    const auto wanted = [&](const char* name) { return compute && snapshotFieldWanted(cfg.output.snapshotFields, name); };
     std::vector<FieldRef> f = ct ? ct->snapshotFields() : std::vector<FieldRef>{};
     if (wanted("fragment")) {
       const Fragments fr = fragmentsOf(sim, ct);
@@ -317,7 +316,7 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
   writer.emplace(h5.tmp().string(), info, inDouble(sim.state(), buffer));
   {  // output.snapshot_fields must name fields this run has, checked before the first step
     std::vector<std::string> names;
-    for (const FieldRef& f : fields()) names.push_back(f.name);
+    for (const FieldRef& f : fields(false)) names.push_back(f.name);
     writer->requireKnownFields(names);
   }
   const bool elastic = cfg.output.elasticEnergy;
