@@ -64,9 +64,9 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
   for (std::size_t c = 0; c < h.names.size(); ++c) {
     if (h.integer[c]) {
       std::vector<std::uint64_t> v(h.columns[c].begin(), h.columns[c].end());
-      put(hist, h.names[c], v, h.units[c].c_str(), true);
+      put(hist, h.names[c], v, h.units[c].c_str());
     } else {
-      put(hist, h.names[c], h.columns[c], h.units[c].c_str(), true);
+      put(hist, h.names[c], h.columns[c], h.units[c].c_str());
     }
   }
   {
@@ -79,11 +79,11 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
     for (const BreakEvent& b : log.broken)
       step.push_back(b.step), time.push_back(b.time), bond.push_back(b.bond), mode.push_back(b.mode),
           pos.push_back(b.position);
-    put(e, "step", step, "1", true);
-    put(e, "time", time, "s", true);
-    put(e, "bond", bond, "1", true);
-    put(e, "mode", mode, "1", true);
-    put(e, "position", pos, "m", true);
+    put(e, "step", step, "1");
+    put(e, "time", time, "s");
+    put(e, "bond", bond, "1");
+    put(e, "mode", mode, "1");
+    put(e, "position", pos, "m");
   }
   {
     Hid e = group(f, "events/removed_particles");
@@ -93,10 +93,10 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
     std::vector<Vec3d> pos;
     for (const RemovalEvent& r : log.removed)
       step.push_back(r.step), time.push_back(r.time), particle.push_back(r.particle), pos.push_back(r.position);
-    put(e, "step", step, "1", true);
-    put(e, "time", time, "s", true);
-    put(e, "particle", particle, "1", true);
-    put(e, "position", pos, "m", true);
+    put(e, "step", step, "1");
+    put(e, "time", time, "s");
+    put(e, "particle", particle, "1");
+    put(e, "position", pos, "m");
   }
   // Two slots: the new checkpoint goes into the one not in use, and only once it is complete and
   // flushed does the root attribute checkpoint_slot (and the soft link /checkpoint) name it. A
@@ -113,44 +113,44 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
   stringAttr(c, "precision", precision_);
   const ParticleArrays<double>& q = s.particles;
   Hid p = group(c, "particles");
-  put(p, "position", q.position, "m", true);
-  put(p, "velocity", q.velocity, "m/s", true);
-  put(p, "angular_velocity", q.angularVelocity, "rad/s", true);
-  put(p, "force", q.force, "N", true);
-  put(p, "torque", q.torque, "N m", true);
-  put(p, "radius", q.radius, "m", true);
-  put(p, "mass", q.mass, "kg", true);
-  put(p, "inertia", q.inertia, "kg m^2", true);
-  put(p, "material", q.material, "1", true);
-  put(p, "flags", q.flags, "1", true);
+  put(p, "position", q.position, "m");
+  put(p, "velocity", q.velocity, "m/s");
+  put(p, "angular_velocity", q.angularVelocity, "rad/s");
+  put(p, "force", q.force, "N");
+  put(p, "torque", q.torque, "N m");
+  put(p, "radius", q.radius, "m");
+  put(p, "mass", q.mass, "kg");
+  put(p, "inertia", q.inertia, "kg m^2");
+  put(p, "material", q.material, "1");
+  put(p, "flags", q.flags, "1");
   const BondArrays<double>& b = s.bonds;
   Hid bg = group(c, "bonds");
-  put(bg, "pair", b.pair, true);
-  put(bg, "radius", b.radius, "m", true);
-  put(bg, "rest_length", b.restLength, "m", true);
-  put(bg, "material", b.material, "1", true);
-  put(bg, "shear_force", b.shearForce, "N", true);
-  put(bg, "bending_moment", b.bendingMoment, "N m", true);
-  put(bg, "torsion_moment", b.torsionMoment, "N m", true);
-  put(bg, "status", b.status, "1", true);
+  put(bg, "pair", b.pair);
+  put(bg, "radius", b.radius, "m");
+  put(bg, "rest_length", b.restLength, "m");
+  put(bg, "material", b.material, "1");
+  put(bg, "shear_force", b.shearForce, "N");
+  put(bg, "bending_moment", b.bendingMoment, "N m");
+  put(bg, "torsion_moment", b.torsionMoment, "N m");
+  put(bg, "status", b.status, "1");
   Hid wg = group(c, "walls");
   std::vector<Vec3d> point, normal, velocity;
   for (const auto& w : s.walls.plane) point.push_back(w.point), normal.push_back(w.normal), velocity.push_back(w.velocity);
-  put(wg, "point", point, "m", true);
-  put(wg, "normal", normal, "1", true);
-  put(wg, "velocity", velocity, "m/s", true);
-  put(wg, "material", s.walls.material, "1", true);
-  put(c, "wall_shear", s.wallShear, "m", true);
+  put(wg, "point", point, "m");
+  put(wg, "normal", normal, "1");
+  put(wg, "velocity", velocity, "m/s");
+  put(wg, "material", s.walls.material, "1");
+  put(c, "wall_shear", s.wallShear, "m");
   Hid cg = group(c, "contacts");
-  put(cg, "pair", s.contacts.pair, true);
-  put(cg, "shear", s.contacts.shear, "m", true);
+  put(cg, "pair", s.contacts.pair);
+  put(cg, "shear", s.contacts.shear, "m");
   if (t) {
     Hid tg = group(c, "transport");
     forEachTransportScalarMember([&](const char* name, auto member) {
       scalarAttr<std::decay_t<decltype(t->*member)>>(tg, name, t->*member);
     });
     forEachTransportFieldMember([&](const char* name, const char* unit, auto member, FieldOn, bool optional) {
-      if (!(optional && (t->*member).empty())) put(tg, name, t->*member, unit, true);
+      if (!(optional && (t->*member).empty())) put(tg, name, t->*member, unit);
     });
   } else if (H5Lexists(c, "transport", H5P_DEFAULT) > 0) {
     H5Ldelete(c, "transport", H5P_DEFAULT);

@@ -150,7 +150,7 @@ void ResultsWriter::snapshot(const State<double>& s, const std::vector<FieldRef>
   std::vector<Vec3d> wallPoint;
   for (const auto& w : s.walls.plane) wallPoint.push_back(w.point);
   Hid w = group(g, "walls");
-  put(w, "point", wallPoint, "m", false);
+  putStored(w, "point", wallPoint, "m", Storage{});  // float64 always
   for (const FieldRef& f : particleFields)
     if (wants(f.name)) putStored(p, f.name, *f.data, f.unit.c_str(), st);
   for (const FieldRef& f : bondFields)

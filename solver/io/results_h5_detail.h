@@ -76,31 +76,25 @@ void scalarAttr(hid_t loc, const char* name, E value) {
   wcheck(H5Awrite(a, memType<E>(), &value), std::string("write attribute ") + name);
 }
 
-// rows x cols (cols 0: 1-D). Extendable datasets (checkpoint, history, events) are chunked with an
-// unlimited first dimension and rewritten in place, so periodic checkpoints do not grow the file.
+// An extendable dataset of rows x cols (cols 0: 1-D): the checkpoint, the history and the events,
+// chunked with an unlimited first dimension and rewritten in place, so periodic checkpoints do not
+// grow the file. (Fixed-size datasets, snapshots and the topology: putStored below.)
 template <class E>
-void put(hid_t loc, const std::string& name, const E* data, hsize_t rows, hsize_t cols, const char* units,
-         bool extendable) {
+void put(hid_t loc, const std::string& name, const E* data, hsize_t rows, hsize_t cols, const char* units) {
   const int rank = cols ? 2 : 1;
   const hsize_t dims[2] = {rows, cols};
-  Hid space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
   Hid d;
-  if (extendable && H5Lexists(loc, name.c_str(), H5P_DEFAULT) > 0) {
+  if (H5Lexists(loc, name.c_str(), H5P_DEFAULT) > 0) {
     d = Hid(wcheck(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), "open " + name), H5Dclose);
     wcheck(H5Dset_extent(d, dims), "resize " + name);
   } else {
     Hid dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
     H5Pset_obj_track_times(dcpl, 0);
-    Hid fspace;
-    if (extendable || rows == 0) {
-      const hsize_t maxDims[2] = {H5S_UNLIMITED, cols};
-      // 1-D: 8 KiB chunks (history grows row by row); N x 3: sized to the array (fixed sizes).
-      const hsize_t chunk[2] = {cols ? std::clamp<hsize_t>(rows, 64, 4096) : hsize_t(1024), cols};
-      H5Pset_chunk(dcpl, rank, chunk);
-      fspace = Hid(H5Screate_simple(rank, dims, maxDims), H5Sclose);
-    } else {
-      fspace = Hid(H5Screate_simple(rank, dims, nullptr), H5Sclose);
-    }
+    const hsize_t maxDims[2] = {H5S_UNLIMITED, cols};
+    // 1-D: 8 KiB chunks (history grows row by row); N x 3: sized to the array (fixed sizes).
+    const hsize_t chunk[2] = {cols ? std::clamp<hsize_t>(rows, 64, 4096) : hsize_t(1024), cols};
+    H5Pset_chunk(dcpl, rank, chunk);
+    Hid fspace(H5Screate_simple(rank, dims, maxDims), H5Sclose);
     d = Hid(wcheck(H5Dcreate2(loc, name.c_str(), fileType<E>(), fspace, H5P_DEFAULT, dcpl, H5P_DEFAULT), "create " + name),
             H5Dclose);
     if (units) stringAttr(d, "units", units);
@@ -148,14 +142,14 @@ inline void putStored(hid_t loc, const std::string& name, const std::vector<Vec3
 }
 
 template <class E>
-void put(hid_t loc, const std::string& name, const std::vector<E>& v, const char* units, bool ext) {
-  put(loc, name, v.data(), v.size(), 0, units, ext);
+void put(hid_t loc, const std::string& name, const std::vector<E>& v, const char* units) {
+  put(loc, name, v.data(), v.size(), 0, units);
 }
-inline void put(hid_t loc, const std::string& name, const std::vector<Vec3d>& v, const char* units, bool ext) {
-  put(loc, name, reinterpret_cast<const double*>(v.data()), v.size(), 3, units, ext);
+inline void put(hid_t loc, const std::string& name, const std::vector<Vec3d>& v, const char* units) {
+  put(loc, name, reinterpret_cast<const double*>(v.data()), v.size(), 3, units);
 }
-inline void put(hid_t loc, const std::string& name, const std::vector<ParticlePair>& v, bool ext) {
-  put(loc, name, reinterpret_cast<const std::uint32_t*>(v.data()), v.size(), 2, "1", ext);
+inline void put(hid_t loc, const std::string& name, const std::vector<ParticlePair>& v) {
+  put(loc, name, reinterpret_cast<const std::uint32_t*>(v.data()), v.size(), 2, "1");
 }
 
 // Reading (bad input: exit 2).
