@@ -24,6 +24,7 @@
 #include "solver/simulation.h"
 #include "solver/state.h"
 #include "solver/timestep_estimate.h"
+#include "same_bytes.h"
 
 namespace pbpm {
 namespace {
@@ -278,10 +279,7 @@ std::unique_ptr<Backend<T>> cudaFactory(State<T>& state, const ModelTables<T>&, 
   return makeCudaBackend<T>(state, scene);
 }
 
-template <class V>
-bool sameBytes(const std::vector<V>& a, const std::vector<V>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(V)) == 0);
-}
+using test::sameBytes;
 
 template <class T>
 void expectRestartIsBitwise(BackendFactory<T> factory) {

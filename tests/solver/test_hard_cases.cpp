@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <random>
 #include <string>
+#include <utility>
 
 #include "common/error.h"
 #include "scenes.h"
@@ -95,6 +96,17 @@ TEST(Timestep, DenseBlockEstimateIsWithinTenPercentOfTheLimit) {
   EXPECT_LT(sim.stepCount(), 500u);
 }
 
+// The lowest and highest total energy of `steps` steps, sampled every `every` steps.
+std::pair<double, double> energyRange(Simulation<double>& sim, std::uint64_t steps, std::uint64_t every) {
+  double lo = sim.energies().total(), hi = lo;
+  sim.run(steps, [&](const Simulation<double>& x) {
+    const double t = x.energies().total();
+    hi = std::max(hi, t), lo = std::min(lo, t);
+    return true;
+  }, every);
+  return {lo, hi};
+}
+
 // A bonded pair tumbling rigidly about z (each particle spins at w, the pair orbits its midpoint
 // at w). The stiffness bound knows nothing of w; the rotation update gains energy at a rate that
 // grows with w dt (measured on this pair over 1e5 steps: +0.013 % at 0.0005 rad per step, +0.05 %
@@ -129,12 +141,7 @@ TEST(Timestep, FastTumblingPairIsLimitedByItsRotationRate) {
   s.timestep.allowAboveCritical = false;
   Simulation<double> sim(s);
   const double e0 = sim.energies().total();
-  double hi = e0, lo = e0;
-  sim.run(100000, [&](const Simulation<double>& x) {
-    const double t = x.energies().total();
-    hi = std::max(hi, t), lo = std::min(lo, t);
-    return true;
-  }, 100);
+  const auto [lo, hi] = energyRange(sim, 100000, 100);
   std::printf("tumbling pair at 0.9 x the rotation limit: energy %.6f .. %.6f of E0, broken %zu\n", lo / e0, hi / e0,
               sim.breakEvents().size());
   EXPECT_TRUE(sim.breakEvents().empty());
@@ -193,12 +200,7 @@ TEST(Timestep, UndampedSpinningPairsKeepTheirEnergyOverAMillionSteps) {
       s.timestep.allowAboveCritical = false;
       Simulation<double> sim(s);
       const double e0 = sim.energies().total();
-      double hi = e0, lo = e0;
-      sim.run(1000000, [&](const Simulation<double>& x) {
-        const double t = x.energies().total();
-        hi = std::max(hi, t), lo = std::min(lo, t);
-        return true;
-      }, 1000);
+      const auto [lo, hi] = energyRange(sim, 1000000, 1000);
       const double end = sim.energies().total();
       std::printf("spinning pair (seed %u) at %.2f x the estimate (%.3g rad per step): energy %.6f .. %.6f of E0, end %.6f\n",
                   seed, fraction, s.timestep.dt * kMaxRotationPerStep / est.rotationLimit, lo / e0, hi / e0, end / e0);

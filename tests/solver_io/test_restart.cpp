@@ -22,6 +22,7 @@
 #include "scratch_dir.h"
 #include "solver/io/results_h5.h"
 #include "solver/io/run.h"
+#include "same_bytes.h"
 
 namespace pbpm {
 namespace {
@@ -93,10 +94,7 @@ RunSummary run(const std::string& scene, const std::string& out, const std::stri
   return runScene(o);
 }
 
-template <class V>
-bool sameBytes(const std::vector<V>& a, const std::vector<V>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(V)) == 0);
-}
+using test::sameBytes;
 
 void expectSameState(const std::string& fa, const std::string& fb) {
   const Checkpoint a = readCheckpoint((dir() / fa).string()), b = readCheckpoint((dir() / fb).string());

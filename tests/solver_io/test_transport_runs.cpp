@@ -15,6 +15,7 @@
 #include "solver/io/results_h5.h"
 #include "solver/io/run.h"
 #include "solver/conversion/transport.h"
+#include "same_bytes.h"
 
 namespace pbpm {
 namespace {
@@ -65,10 +66,7 @@ RunSummary run(const std::string& text, const std::string& name, const std::stri
   return runScene(o);
 }
 
-template <class V>
-bool sameBytes(const std::vector<V>& a, const std::vector<V>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(V)) == 0);
-}
+using test::sameBytes;
 
 void expectSameTransport(const std::string& a, const std::string& b) {
   const Checkpoint x = readCheckpoint((dir() / (a + ".h5")).string()), y = readCheckpoint((dir() / (b + ".h5")).string());
