@@ -1,7 +1,8 @@
 #pragma once
 // Internal to pbpm_ct_io (not for users: include imaging/ct_io.h). The parts of CT volume I/O
-// that need no ITK, so that ITK's headers stay in ct_io.cpp:
-//   ct_headers.cpp  text helpers, unit names, MetaImage/NRRD header scanners, slice lists, .mhd writer
+// that need no ITK, so that ITK's headers stay in ct_io.cpp (readers) and ct_write.cpp (writers):
+//   ct_headers.cpp  text helpers, unit names, MetaImage/NRRD header scanners, slice lists, zlib
+//                   inflation, .mhd writer
 //   ct_tiff.cpp     the TIFF tag walker
 //   ct_voxels.cpp   voxel buffers, byte swapping, headerless raw data, voxel-size choice and checks
 // Errors are pbpm::InputError whose message starts with the file name (see fail()).

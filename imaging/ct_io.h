@@ -5,7 +5,7 @@
 // multi-page TIFF, NRRD (.nrrd/.nhdr), MetaImage (.mha/.mhd), NIfTI (.nii/.nii.gz) and headerless
 // raw data with a RawSpec. Voxels are kept as uint8, uint16, int16 or float32; int8, (u)int32,
 // (u)int64 and float64 are converted to float32. ITK does the decoding, but its headers stay in
-// ct_io.cpp so that users of this header compile fast (BUILD-NOTES.md).
+// ct_io.cpp and ct_write.cpp so that users of this header compile fast (BUILD-NOTES.md).
 //
 // Every failure on load is a pbpm::InputError whose message names the file, the problem and what
 // was expected.
