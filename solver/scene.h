@@ -185,6 +185,11 @@ struct Scene {
   ContactSettings contacts;
   BlowupSettings blowup;
   ThermalSettings thermal;
+  // Mixed precision (bpm-run --precision mixed; State<double> only): particle positions,
+  // velocities, forces and their integration stay double; every bond's state (radius, rest length,
+  // springs), its law and its loads are float (models/bond.h, mixedBondEnds). Set by the program,
+  // not by the scene file: like --precision it is a choice of the run.
+  bool mixedPrecision = false;
 };
 
 // The most walls a scene may have (their forces are reduced in fixed-size arrays).

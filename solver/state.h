@@ -88,11 +88,13 @@ struct State {
 
 // l_b0 of a bond: the scene's rest length, or the centre distance at creation in the solver's
 // precision and with the bond law's own expression, so that a bond created force-free is exactly
-// force-free in float too.
+// force-free in float too. (Mixed precision rounds it to float: the stretch of a bond created
+// force-free is then at most half a float ulp of its length.)
 template <class T>
 T initialRestLength(const Scene& scene, const BondSpec& q) {
-  const T length = norm(vec3Cast<T>(scene.particles[q.j].position) - vec3Cast<T>(scene.particles[q.i].position));
-  return q.restLength > 0 ? T(q.restLength) : length;
+  if (q.restLength > 0) return T(q.restLength);
+  const Vec3<T> xi = vec3Cast<T>(scene.particles[q.i].position), xj = vec3Cast<T>(scene.particles[q.j].position);
+  return norm(xj - xi);
 }
 
 // The initial state of a validated scene: masses and inertias from the materials, bonds force-free

@@ -53,9 +53,10 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
   app.add_option("--restart", opt.restart, "continue from the checkpoint of this results file");
   app.add_option("--precision", opt.precision,
-                 "real type of the solver: double (default) or float; outputs are float64 either way; with "
+                 "real type of the solver: double (default), mixed (particles and their integration in double, "
+                 "bond state, law and loads in float) or float; outputs are float64 either way; with "
                  "--restart the checkpoint's (another one is refused)")
-      ->check(CLI::IsMember({"double", "float"}));
+      ->check(CLI::IsMember({"double", "mixed", "float"}));
   app.add_flag("-q,--quiet", opt.quiet, "no progress output");
   app::addForceFlag(app);
   int rc = kExitOk;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "solver/cpu/parallel.h"
 #include "solver/models/breakage.h"
@@ -43,6 +44,9 @@ CpuBackend<T>::CpuBackend(State<T>& state, const ModelTables<T>& tables, const S
   bondTorqueI_.resize(b.size());
   bondTorqueJ_.resize(b.size());
   leaving_.assign(n, 0);
+  mixed_ = std::is_same_v<T, double> && scene.mixedPrecision;
+  if (mixed_)
+    for (const BondMaterial& m : scene.bondMaterials) bondFloat_.push_back(makeBondParams<float>(m));
 }
 
 template <class T>
@@ -172,28 +176,47 @@ template <class T>
 void CpuBackend<T>::bondLoads(T dt, StepStats& out) {
   const ParticleArrays<T>& p = s_.particles;
   BondArrays<T>& b = s_.bonds;
+  // One bond's step in the law's precision B (T, or float under mixed precision): springs read and
+  // written back through State's T arrays, loads stored in T (both exact conversions from float).
+  const auto update = [&]<class B>(std::size_t k, const BondParams<B>& par, const BondEnds<B>& ends, B dtB,
+                                   const B* stretch) {
+    BondHistory<B> h{vec3Cast<B>(b.shearForce[k]), vec3Cast<B>(b.bendingMoment[k]), B(b.torsionMoment[k])};
+    const B radius = B(b.radius[k]);
+    const BondLoad<B> load = bondUpdate(par, radius, B(b.restLength[k]), ends, dtB, h, stretch);
+    b.shearForce[k] = vec3Cast<T>(h.shearForce);
+    b.bendingMoment[k] = vec3Cast<T>(h.bendingMoment);
+    b.torsionMoment[k] = T(h.torsionMoment);
+    const std::uint8_t mode = bondBreakage(par, bondStress(radius, load.normalForce, h));
+    if (mode == kBondIntact) {
+      bondForce_[k] = vec3Cast<T>(load.forceJ);
+      bondTorqueI_[k] = vec3Cast<T>(load.torqueI);
+      bondTorqueJ_[k] = vec3Cast<T>(load.torqueJ);
+    }
+    return mode;
+  };
   const std::uint64_t broke = deterministicSum<std::uint64_t>(b.size(), [&](std::size_t k, std::uint64_t& count) {
     if (b.status[k] != kBondIntact) {
       bondForce_[k] = bondTorqueI_[k] = bondTorqueJ_[k] = zero3<T>();
       return;
     }
     const auto [i, j] = b.pair[k];
-    const BondParams<T>& par = tables_.bond[b.material[k]];
-    const BondEnds<T> ends{p.position[i], p.position[j], p.velocity[i], p.velocity[j], p.angularVelocity[i],
-                           p.angularVelocity[j]};
-    BondHistory<T> h = b.history(k);
-    const BondLoad<T> load = bondUpdate(par, b.radius[k], b.restLength[k], ends, dt, h);
-    b.setHistory(k, h);
-    const std::uint8_t mode = bondBreakage(par, bondStress(b.radius[k], load.normalForce, h));
+    const std::uint8_t mode = [&] {
+      if constexpr (std::is_same_v<T, double>)
+        if (mixed_) {
+          const MixedBond m = mixedBond(p.position[i], p.position[j], p.velocity[i], p.velocity[j],
+                                        p.angularVelocity[i], p.angularVelocity[j], float(b.restLength[k]));
+          return update(k, bondFloat_[b.material[k]], m.ends, float(dt), &m.stretch);
+        }
+      return update(k, tables_.bond[b.material[k]],
+                    BondEnds<T>{p.position[i], p.position[j], p.velocity[i], p.velocity[j], p.angularVelocity[i],
+                                p.angularVelocity[j]},
+                    dt, static_cast<const T*>(nullptr));
+    }();
     if (mode != kBondIntact) {
       b.status[k] = mode | kJustBroke;
       bondForce_[k] = bondTorqueI_[k] = bondTorqueJ_[k] = zero3<T>();
       ++count;
-      return;
     }
-    bondForce_[k] = load.forceJ;
-    bondTorqueI_[k] = load.torqueI;
-    bondTorqueJ_[k] = load.torqueJ;
   });
   if (!broke) return;
   for (std::size_t k = 0; k < b.size(); ++k) {
@@ -318,8 +341,16 @@ Energies CpuBackend<T>::energies() {
   });
   const E eb = deterministicSum<E>(b.size(), [&](std::size_t k, E& e) {
     if (b.status[k] != kBondIntact) return;
-    const T length = norm(p.position[b.pair[k].j] - p.position[b.pair[k].i]);
-    e.bond += double(bondElasticEnergy(tables_.bond[b.material[k]], b.radius[k], b.restLength[k], length, b.history(k)));
+    const Vec3<T> d = p.position[b.pair[k].j] - p.position[b.pair[k].i];
+    if (mixed_) {  // the law's own stretch (double, rounded) and springs (float)
+      const BondHistory<float> h{vec3Cast<float>(b.shearForce[k]), vec3Cast<float>(b.bendingMoment[k]),
+                                 float(b.torsionMoment[k])};
+      const float rest = float(b.restLength[k]);
+      e.bond += double(bondElasticEnergyOfStretch(bondFloat_[b.material[k]], float(b.radius[k]), rest,
+                                                  float(double(norm(d)) - double(rest)), h));
+      return;
+    }
+    e.bond += double(bondElasticEnergy(tables_.bond[b.material[k]], b.radius[k], b.restLength[k], norm(d), b.history(k)));
   });
   const E ec = !setup_.contacts ? E{} : deterministicSum<E>(c.size(), [&](std::size_t k, E& e) {
     const auto [i, j] = c.pair[k];

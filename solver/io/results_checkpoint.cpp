@@ -190,8 +190,8 @@ Checkpoint readCheckpoint(const std::string& path) {
   // Files written before float runs existed say "float64" (or nothing): double runs.
   cp.precision = r.stringAttr(C, "precision");
   if (cp.precision.empty() || cp.precision == "float64") cp.precision = "double";
-  if (cp.precision != "double" && cp.precision != "float")
-    r.fail(C, "attribute precision is '" + cp.precision + "'; expected 'double' or 'float'");
+  if (cp.precision != "double" && cp.precision != "float" && cp.precision != "mixed")
+    r.fail(C, "attribute precision is '" + cp.precision + "'; expected 'double', 'mixed' or 'float'");
   State<double>& s = cp.state;
   s.time = r.attr<double>(C, "time");
   s.step = r.attr<std::uint64_t>(C, "step");

@@ -69,8 +69,8 @@ SnapshotInfo describeSnapshot(hid_t file, std::size_t index, std::uint64_t step,
 ResultsWriter::ResultsWriter(const std::string& path, const ResultsInfo& info, const State<double>& s)
     : path_(path), precision_(info.precision), mechanicsFields_(info.mechanicsFields), fields_(info.snapshotFields),
       float_(info.snapshotFloat), deflate_(info.snapshotCompression) {
-  if (precision_ != "double" && precision_ != "float")
-    throw std::logic_error("ResultsWriter: precision '" + precision_ + "'; expected double or float");
+  if (precision_ != "double" && precision_ != "float" && precision_ != "mixed")
+    throw std::logic_error("ResultsWriter: precision '" + precision_ + "'; expected double, mixed or float");
   silenceHdf5();
   Hid fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
   H5Pset_obj_track_times(fcpl, 0);

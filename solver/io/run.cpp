@@ -434,8 +434,8 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
 }  // namespace
 
 RunSummary runScene(const RunOptions& opt) {
-  if (!opt.precision.empty() && opt.precision != "double" && opt.precision != "float")
-    throw InputError("--precision '" + opt.precision + "': expected double or float");
+  if (!opt.precision.empty() && opt.precision != "double" && opt.precision != "float" && opt.precision != "mixed")
+    throw InputError("--precision '" + opt.precision + "': expected double, mixed or float");
   if (opt.out.empty()) throw InputError("--out: missing; expected the results file name (results.h5)");
   if (fs::path(opt.out).extension() != ".h5")
     throw InputError("--out '" + opt.out + "': expected a file name ending in .h5");
@@ -540,6 +540,7 @@ RunSummary runScene(const RunOptions& opt) {
     if (cfg.scene.thermal.thermal && !cfg.scene.thermal.mechanics) return runTransport(opt, cfg, cp);
     const std::string precision = cp ? cp->precision : opt.precision.empty() ? "double" : opt.precision;
     if (precision == "float") return runWith<float>(opt, cfg, cp, precision, opt.backendFloat);
+    cfg.scene.mixedPrecision = precision == "mixed";  // the double state with float bonds
     return runWith<double>(opt, cfg, cp, precision, opt.backend);
   } catch (const OutputError& e) {
     const std::string what = e.what();

@@ -17,10 +17,11 @@ struct RunOptions {
   std::string structure;   // structure.h5 (overrides [structure].file)
   std::string out;         // results.h5; <stem>.xdmf and <stem>.history.csv are written next to it
   std::string restart;     // results.h5 of an earlier run to continue from its checkpoint
-  // The solver's real type: "double", "float", or "" = double, with restart the checkpoint's (a
-  // restart given another precision than its checkpoint's is refused). Outputs are float64 either way.
+  // The solver's real type: "double", "mixed" (Scene::mixedPrecision), "float", or "" = double, with
+  // restart the checkpoint's (a restart given another precision than its checkpoint's is refused).
+  // Outputs are float64 either way.
   std::string precision;
-  BackendFactory<double> backend = nullptr;       // for precision double; nullptr: CPU
+  BackendFactory<double> backend = nullptr;       // for precision double and mixed; nullptr: CPU
   BackendFactory<float> backendFloat = nullptr;   // for precision float; nullptr: CPU
   TransportFactory transport = nullptr;           // scenes with transport; nullptr: CPU
   AreaProviderFactory areaProvider = nullptr;     // in-run surface detection (coupled runs); nullptr: none
@@ -40,7 +41,7 @@ struct RunSummary {
   double dt = 0, criticalDt = 0;  // s
   std::string stopReason;         // end_time, max_steps, broken_bond_fraction, kinetic_energy, interrupted
   std::string backend;            // "cpu" or "cuda"
-  std::string precision;          // "double" or "float"
+  std::string precision;          // "double", "mixed" or "float"
   // Runs with transport (thermal/conversion): the transport step and its limit, the final mass
   // ratio and the energy balance residual (heat in - sensible - latent - reaction) / heat in.
   bool transport = false;

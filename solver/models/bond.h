@@ -90,10 +90,12 @@ struct BondLoad {
 
 // One step of the bond law: rotates the history into the current bond frame, adds the increments
 // of Eqs. 2-4 for the step dt (dt = 0 evaluates the stored state without incrementing it, used for
-// the first force evaluation of a run), and returns the loads on both particles.
+// the first force evaluation of a run), and returns the loads on both particles. `stretch`, when
+// given, is L - l_b formed by the caller in higher precision (mixed precision: mixedBond); else
+// the law forms it from its own L.
 template <class T>
 PBPM_HD BondLoad<T> bondUpdate(const BondParams<T>& p, T radius, T restLength, const BondEnds<T>& e, T dt,
-                               BondHistory<T>& h) {
+                               BondHistory<T>& h, const T* stretch = nullptr) {
   const Vec3<T> d = e.xj - e.xi;
   const T length = norm(d);
   // Last step's axis from the ends before this step's drift (dt = 0: the current axis).
@@ -125,7 +127,7 @@ PBPM_HD BondLoad<T> bondUpdate(const BondParams<T>& p, T radius, T restLength, c
   const Vec3<T> mt = tangential(rotate(h.bendingMoment + dmt) + dmt, n);
   const T mn = h.torsionMoment - k.torsion * dot(wr, m) * dt;
 
-  const T fn = k.normal * (length - restLength);
+  const T fn = k.normal * (stretch ? *stretch : length - restLength);
   h.shearForce = ft;
   h.bendingMoment = mt;
   h.torsionMoment = mn;
@@ -135,14 +137,42 @@ PBPM_HD BondLoad<T> bondUpdate(const BondParams<T>& p, T radius, T restLength, c
   return {ft - n * fn, shearTorque - moment, shearTorque + moment, fn, length};
 }
 
+// Mixed precision (Scene::mixedPrecision): the particles are double, the bond law runs in float on
+// the ends' difference formed in double and rounded once, so the law sees the separation to float's
+// relative precision whatever the coordinates' magnitude (plain float's x_j - x_i keeps only what
+// the coordinates' own ulp leaves: ~1e-10 m at millimetres, against bond vibrations of nanometres).
+// bondUpdate uses the ends only through x_j - x_i, which is then exactly the rounded difference.
+// The normal spring's stretch L - l_b is formed in double too: L in float resolves ~1e-11 m at a
+// bond length of 0.15 mm, ~1 % of a 1.5 nm vibration, and an undamped lattice then drifts by 1e-2
+// of its energy in 1e5 steps (measured; 1e-6 with the double stretch, as in double).
+struct MixedBond {
+  BondEnds<float> ends;
+  float stretch;  // L - l_b, m
+};
+
+PBPM_HD MixedBond mixedBond(const Vec3<double>& xi, const Vec3<double>& xj, const Vec3<double>& vi,
+                            const Vec3<double>& vj, const Vec3<double>& wi, const Vec3<double>& wj,
+                            float restLength) {
+  const Vec3<double> d = xj - xi;
+  return {{Vec3<float>{0.0f, 0.0f, 0.0f}, vec3Cast<float>(d), vec3Cast<float>(vi), vec3Cast<float>(vj),
+           vec3Cast<float>(wi), vec3Cast<float>(wj)},
+          float(norm(d) - double(restLength))};
+}
+
 // Elastic energy stored in the bond (J): normal spring from the total form, the incremental
 // springs from their stored loads (linear springs: F^2 / 2k).
 template <class T>
-PBPM_HD T bondElasticEnergy(const BondParams<T>& p, T radius, T restLength, T length, const BondHistory<T>& h) {
+PBPM_HD T bondElasticEnergyOfStretch(const BondParams<T>& p, T radius, T restLength, T stretch,
+                                     const BondHistory<T>& h) {
   const BondStiffness<T> k = bondStiffness(p, radius, restLength);
-  const T stretch = length - restLength;
   return T(0.5) * (k.normal * stretch * stretch + norm2(h.shearForce) / k.shear +
                    h.torsionMoment * h.torsionMoment / k.torsion + norm2(h.bendingMoment) / k.bending);
+}
+
+// The same from the current centre distance L.
+template <class T>
+PBPM_HD T bondElasticEnergy(const BondParams<T>& p, T radius, T restLength, T length, const BondHistory<T>& h) {
+  return bondElasticEnergyOfStretch(p, radius, restLength, length - restLength, h);
 }
 
 }  // namespace pbpm

@@ -211,6 +211,59 @@ TEST(Timestep, UndampedSpinningPairsKeepTheirEnergyOverAMillionSteps) {
   }
 }
 
+// Mixed precision (particles double, bonds float: models/bond.h, mixedBond) on an undamped bonded
+// block at a pellet's coordinates (origin at 3, 3, 7 mm, where a float coordinate resolves 2.4e-10 m
+// and the 1 mm/s vibrations have amplitudes of ~1.5 nm) over 10^6 steps at half the estimate: the
+// energy does not grow, and it behaves as in double. Drift = mean total of the last 10 % of the
+// samples against the first 10 %, relative to E0. At half the estimate velocity Verlet's shadow
+// energy makes the measured total oscillate by a few percent and the windowed means differ by
+// ~4e-4 in double too (measured: drift -4.0e-4 in double, -3.8e-4 in mixed, range 1.0000 .. 1.0346
+// in both). Asserted: no growth (drift < 1e-4), mixed's drift and extremes within 1e-4 of double's.
+// (Plain float drifts by 1.3e2 E0 in 1e5 steps on the bonded-lattice scene, mixed with the stretch
+// in float by 1.2e-2: bond.h says why.)
+TEST(Timestep, UndampedBondedBlockInMixedPrecisionKeepsItsEnergyOverAMillionSteps) {
+  Scene s = test::baseScene(1.0);
+  s.contacts.enabled = false;
+  BlockSpec block;
+  block.nx = block.ny = block.nz = 3;
+  block.spacing = 280e-6;  // 20 um gaps: energy = kinetic + bond elastic
+  block.origin = {3e-3, 3e-3, 7e-3};
+  addBondedBlock(s, block);
+  test::randomize(s, 1e-3, 10.0, 11);
+  s.timestep.allowAboveCritical = true;
+  s.timestep.dt = 0.5 * Simulation<double>(s).timestepEstimate().critical;
+  s.timestep.allowAboveCritical = false;
+  struct Run {
+    double drift, lo, hi;
+  };
+  const auto run = [&](bool mixed) {
+    s.mixedPrecision = mixed;
+    Simulation<double> sim(s);
+    const double e0 = sim.energies().total();
+    constexpr std::uint64_t kSteps = 1000000, kEvery = 1000, kWindow = kSteps / 10;
+    double first = 0, last = 0, lo = e0, hi = e0;
+    int nFirst = 0, nLast = 0;
+    sim.run(kSteps, [&](const Simulation<double>& x) {
+      const double e = x.energies().total();
+      lo = std::min(lo, e), hi = std::max(hi, e);
+      if (x.stepCount() <= kWindow) first += e, ++nFirst;
+      if (x.stepCount() > kSteps - kWindow) last += e, ++nLast;
+      return true;
+    }, kEvery);
+    const Run r{(last / nLast - first / nFirst) / e0, lo / e0, hi / e0};
+    std::printf("%s block: %zu particles, %zu bonds, dt %.3e s, drift %.2e, energy %.5f .. %.5f of E0\n",
+                mixed ? "mixed" : "double", s.particles.size(), s.bonds.size(), s.timestep.dt, r.drift, r.lo, r.hi);
+    EXPECT_TRUE(sim.breakEvents().empty());
+    EXPECT_GT(sim.energies().bond, 0.1 * e0);  // the bonds carry energy: the test measures them
+    return r;
+  };
+  const Run mixed = run(true), reference = run(false);
+  EXPECT_LT(mixed.drift, 1e-4);
+  EXPECT_NEAR(mixed.drift, reference.drift, 1e-4);
+  EXPECT_NEAR(mixed.hi, reference.hi, 1e-4);
+  EXPECT_NEAR(mixed.lo, reference.lo, 1e-4);
+}
+
 // The rotation watch: the estimate sees the spins of the start only; a particle that spins up
 // during the run (here: the host sets its spin, as a collision or a fragment's release would) gets
 // a warning above blowup.rotationWarnPerStep and stops the run above blowup.maxRotationPerStep.

@@ -285,6 +285,14 @@ TEST(ValidationScenes, BondedLatticeFloatEnergyErrorStaysBounded) {
   checkLatticeEnergy("bonded-lattice-fast", "float", 1e-2, 2.5e-2);
 }
 
+// Mixed precision (particles double, bonds float with the stretch formed in double: models/bond.h)
+// meets double's criterion on both lattices (measured: drift 3.3e-7 / 2.5e-6, largest deviation
+// 5.4e-4 in both; double 1.2e-6 / 2.1e-6).
+TEST(ValidationScenes, BondedLatticeMixedEnergyDoesNotDrift) {
+  checkLatticeEnergy("bonded-lattice", "mixed", 1e-4, 1e-3);
+  checkLatticeEnergy("bonded-lattice-fast", "mixed", 1e-4, 1e-3);
+}
+
 TEST(ValidationScenes, BondBreakLoadIsEq5InFloat) {
   test::H5File h(runValidation("bond-modes-break-tension", "float"));
   const auto f = h.read("/history/max_particle_force");
