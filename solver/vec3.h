@@ -10,6 +10,7 @@ namespace pbpm {
 
 template <class T>
 struct Vec3 {
+  using value_type = T;
   T x, y, z;
 
   PBPM_HD Vec3& operator+=(const Vec3& o) {

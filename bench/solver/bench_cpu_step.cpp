@@ -3,7 +3,7 @@
 // unless the critical estimate is lower (then the estimate is used and reported). Times `steps`
 // steps after a warm-up of 5 and prints JSON.
 //   bench_cpu_step [--side 51] [--steps 50] [--threads 0 (all)] [--no-contacts] [--plates]
-//                  [--bond-fraction F] [--float] [--dt S (forced, even above the estimate)]
+//                  [--bond-fraction F] [--float | --mixed] [--dt S (forced, even above the estimate)]
 //                  [--spacing-ratio 2.2] [--export scene.txt (for bench/compare)]
 #include <cstdio>
 #include <string>
@@ -38,7 +38,7 @@ void run(const pbpm::Scene& scene, int steps, int threads, bool contacts) {
 
   pbpm::bench::Json j;
   j.str("benchmark", "bench_cpu_step");
-  j.str("precision", sizeof(T) == 8 ? "double" : "float");
+  j.str("precision", scene.mixedPrecision ? "mixed" : sizeof(T) == 8 ? "double" : "float");
   j.num("particles", double(scene.particles.size()));
   j.num("bonds", double(scene.bonds.size()));
   j.num("contact_pairs_listed", double(sim.state().contacts.size()));
@@ -70,7 +70,7 @@ int main(int argc, char** argv) {
   CLI::App app("CPU step benchmark of the PelletBPM solver");
   int steps = 50, threads = 0;
   pbpm::bench::BlockBench blk;
-  bool noContacts = false, useFloat = false;
+  bool noContacts = false, useFloat = false, useMixed = false;
   double forcedDt = 0;
   app.add_option("--side", blk.side, "particles per block edge (51: 132651 particles)");
   app.add_option("--steps", steps, "timed steps");
@@ -79,6 +79,7 @@ int main(int argc, char** argv) {
   app.add_flag("--plates", blk.plates, "two plates, the top one moving down (the compression scene)");
   app.add_option("--bond-fraction", blk.bondFraction, "share of the lattice bonds kept")->check(CLI::Range(0.0, 1.0));
   app.add_flag("--float", useFloat, "single precision backend");
+  app.add_flag("--mixed", useMixed, "mixed precision (particles double, bonds float)")->excludes("--float");
   app.add_option("--dt", forcedDt, "time step in s, used even above the critical estimate");
   app.add_option("--spacing-ratio", blk.spacingRatio, "lattice spacing / R (2.2; below 2 neighbours overlap)");
   std::string exportPath;
@@ -123,6 +124,7 @@ int main(int argc, char** argv) {
     for (const pbpm::BondSpec& b : scene.bonds) std::fprintf(f, "%u %u %.17g\n", b.i, b.j, b.radius);
     if (std::fclose(f) != 0) return 2;
   }
+  scene.mixedPrecision = useMixed;
   try {
     if (useFloat) run<float>(scene, steps, threads, !noContacts);
     else run<double>(scene, steps, threads, !noContacts);

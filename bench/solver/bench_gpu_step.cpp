@@ -8,7 +8,7 @@
 // time per step, next to a device-to-device cudaMemcpy of 1 GB (counted as read + write) as the
 // ceiling.
 //   bench_gpu_step [--side 51] [--steps 200] [--repeats 7] [--no-contacts] [--plates] [--bond-fraction F]
-//                  [--precision both|double|float]
+//                  [--precision all|both|double|mixed|float]  (all: double, mixed, float)
 #include <cuda_runtime.h>
 
 #include <algorithm>
@@ -70,8 +70,9 @@ double memcpyBandwidth() {
 }
 
 template <class T>
-void run(const pbpm::Scene& scene, int steps, int repeats, bool contacts, double ceiling, pbpm::bench::Json& j,
+void run(pbpm::Scene scene, int steps, int repeats, bool contacts, double ceiling, pbpm::bench::Json& j,
          const std::string& tag) {
+  scene.mixedPrecision = tag == "mixed";
   pbpm::State<T> state = pbpm::makeState<T>(scene);
   const double t0 = pbpm::bench::now();
   std::unique_ptr<pbpm::Backend<T>> backend = pbpm::makeCudaBackend<T>(state, scene);
@@ -104,7 +105,8 @@ void run(const pbpm::Scene& scene, int steps, int repeats, bool contacts, double
   const double ms = median(perStep);
   const std::size_t nb = scene.bonds.size();
   const double bytes = pbpm::bench::cudaStepBytes(scene.particles.size(), nb, 2 * nb, info.pairs, scene.walls.size(),
-                                                  sizeof(T), contacts, contacts);
+                                                  sizeof(T), scene.mixedPrecision ? sizeof(float) : sizeof(T),
+                                                  contacts, contacts);
   const double gbs = bytes / (ms * 1e-3) / 1e9;
   j.num(tag + "_setup_s", setup);
   j.num(tag + "_ms_per_step", ms);
@@ -129,14 +131,15 @@ int main(int argc, char** argv) {
   int steps = 200, repeats = 7;
   bool noContacts = false;
   pbpm::bench::BlockBench blk;
-  std::string precision = "both";
+  std::string precision = "all";
   app.add_option("--side", blk.side, "particles per block edge (51: 132651 particles)");
   app.add_option("--steps", steps, "steps per timed repeat");
   app.add_option("--repeats", repeats, "timed repeats (the median is reported)");
   app.add_flag("--no-contacts", noContacts, "switch off particle-particle contact detection");
   app.add_flag("--plates", blk.plates, "two plates, the top one moving down (the compression scene)");
   app.add_option("--bond-fraction", blk.bondFraction, "share of the lattice bonds kept")->check(CLI::Range(0.0, 1.0));
-  app.add_option("--precision", precision, "both, double or float")->check(CLI::IsMember({"both", "double", "float"}));
+  app.add_option("--precision", precision, "all (double, mixed, float), both (double, float), double, mixed or float")
+      ->check(CLI::IsMember({"all", "both", "double", "mixed", "float"}));
   CLI11_PARSE(app, argc, argv);
   try {
     if (!pbpm::cudaAvailable()) {
@@ -170,8 +173,12 @@ int main(int argc, char** argv) {
     j.num("repeats", repeats);
     j.num("memcpy_d2d_GBps", ceiling);
     j.str("memcpy_d2d_note", "1 GB device-to-device cudaMemcpy, read + write counted");
-    if (precision != "float") run<double>(scene, steps, repeats, !noContacts, ceiling, j, "double");
-    if (precision != "double") run<float>(scene, steps, repeats, !noContacts, ceiling, j, "float");
+    const auto wanted = [&](const char* p) {
+      return precision == p || precision == "all" || (precision == "both" && std::string(p) != "mixed");
+    };
+    if (wanted("double")) run<double>(scene, steps, repeats, !noContacts, ceiling, j, "double");
+    if (wanted("mixed")) run<double>(scene, steps, repeats, !noContacts, ceiling, j, "mixed");
+    if (wanted("float")) run<float>(scene, steps, repeats, !noContacts, ceiling, j, "float");
     j.machine();
     j.print();
   } catch (const std::exception& e) {

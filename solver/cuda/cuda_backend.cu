@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
 
 #include "solver/cuda/check.cuh"
 #include "solver/cuda/device_array.cuh"
@@ -46,7 +47,41 @@ std::string cudaDeviceName() {
 
 namespace {
 
-template <class T>
+// Host vector -> device array of the bond type B (a copy converted on the host when B is not T:
+// mixed precision; float values in double come back exactly). Synchronises: the staging copy is
+// pageable and local.
+template <class B, class T>
+void uploadAs(DeviceArray<B>& d, const std::vector<T>& h, cudaStream_t s) {
+  if constexpr (std::is_same_v<B, T>) {
+    d.upload(h, s);
+  } else {
+    std::vector<B> c(h.size());
+    for (std::size_t k = 0; k < h.size(); ++k) {
+      if constexpr (std::is_arithmetic_v<B>) c[k] = B(h[k]);
+      else c[k] = vec3Cast<typename B::value_type>(h[k]);
+    }
+    d.upload(c, s);
+    PBPM_CUDA_CHECK(cudaStreamSynchronize(s));
+  }
+}
+
+template <class B, class T>
+void downloadAs(const DeviceArray<B>& d, std::vector<T>& h, cudaStream_t s) {
+  if constexpr (std::is_same_v<B, T>) {
+    d.download(h, s);
+  } else {
+    std::vector<B> c;
+    d.download(c, s);
+    h.resize(c.size());
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      if constexpr (std::is_arithmetic_v<B>) h[k] = T(c[k]);
+      else h[k] = vec3Cast<typename T::value_type>(c[k]);
+    }
+  }
+}
+
+// T: the state's real type; B: the bonds' (T, or float under mixed precision).
+template <class T, class B = T>
 class CudaBackend final : public Backend<T> {
 public:
   CudaBackend(State<T>& state, const Scene& scene);
@@ -79,7 +114,7 @@ private:
             radius_.data(), mass_.data(), inertia_.data(), material_.data(), flags_.data(),
             static_cast<std::uint32_t>(s_.particles.size())};
   }
-  cuda::BondView<T> bonds() {
+  cuda::BondView<B> bonds() {
     return {bPair_.data(),  bRadius_.data(),  bRest_.data(),    bMaterial_.data(),
             bShear_.data(), bBending_.data(), bTorsion_.data(), bStatus_.data(),
             static_cast<std::uint32_t>(s_.bonds.size())};
@@ -89,8 +124,7 @@ private:
             nl_.ownedStart.data(), nl_.incomingStart.data(), nl_.incoming.data(), nl_.pairCount()};
   }
   cuda::TableView<T> tables() {
-    return {dBond_.data(), dParticle_.data(), dWall_.data(), static_cast<std::uint32_t>(tables_.materials),
-            tables_.damping};
+    return {dParticle_.data(), dWall_.data(), static_cast<std::uint32_t>(tables_.materials), tables_.damping};
   }
   cuda::WallSet<T> walls() const {
     cuda::WallSet<T> ws{};
@@ -144,14 +178,14 @@ private:
   DeviceArray<std::uint8_t> flags_;
 
   DeviceArray<ParticlePair> bPair_;
-  DeviceArray<T> bRadius_, bRest_, bTorsion_;
+  DeviceArray<B> bRadius_, bRest_, bTorsion_;
   DeviceArray<std::uint16_t> bMaterial_;
-  DeviceArray<Vec3<T>> bShear_, bBending_;
+  DeviceArray<Vec3<B>> bShear_, bBending_;
   DeviceArray<std::uint8_t> bStatus_;
-  DeviceArray<Vec3<T>> bLoad_;  // bond loads, one record per bond (cuda::LoadView)
+  DeviceArray<Vec3<B>> bLoad_;  // bond loads, one record per bond (cuda::LoadView)
   DeviceArray<std::uint32_t> dBondStart_, dBondEntry_;
 
-  DeviceArray<BondParams<T>> dBond_;
+  DeviceArray<BondParams<B>> dBond_;
   DeviceArray<ContactParams<T>> dParticle_, dWall_;
   DeviceArray<Vec3<T>> wallShear_;
 
@@ -171,8 +205,8 @@ private:
   bool rebuildRequested_ = true;
 };
 
-template <class T>
-CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
+template <class T, class B>
+CudaBackend<T, B>::CudaBackend(State<T>& state, const Scene& scene)
     : s_(state),
       tables_(makeModelTables<T>(scene)),
       setup_(hostSetup(state, scene)) {
@@ -190,7 +224,12 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   dBondStart_.upload(setup_.bonds.start, stream_);
   dBondEntry_.upload(setup_.bonds.entry, stream_);
   bLoad_.resize(3 * b.size());  // one record per bond (cuda::bondRecord)
-  dBond_.upload(tables_.bond, stream_);
+  {
+    std::vector<BondParams<B>> bond;  // B's own rounding of the scene's values (as the CPU's bondFloat_)
+    for (const BondMaterial& m : scene.bondMaterials) bond.push_back(makeBondParams<B>(m));
+    dBond_.upload(bond, stream_);
+    PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // pageable, local
+  }
   dParticle_.upload(tables_.particle, stream_);
   dWall_.upload(tables_.wall, stream_);
   events_.resize(b.size());
@@ -201,8 +240,8 @@ CudaBackend<T>::CudaBackend(State<T>& state, const Scene& scene)
   upload();
 }
 
-template <class T>
-CudaBackend<T>::~CudaBackend() {
+template <class T, class B>
+CudaBackend<T, B>::~CudaBackend() {
   if (stream_) cudaStreamSynchronize(stream_);
   if (hostBlock_) cudaFreeHost(hostBlock_);
   if (stream_) cudaStreamDestroy(stream_);
@@ -210,8 +249,8 @@ CudaBackend<T>::~CudaBackend() {
 
 // The whole host state to the device. The contact history goes into the "current" list, which the
 // next (requested) rebuild carries over by key, as the CPU's rebuild does with State::contacts.
-template <class T>
-void CudaBackend<T>::upload() {
+template <class T, class B>
+void CudaBackend<T, B>::upload() {
   const ParticleArrays<T>& p = s_.particles;
   const BondArrays<T>& b = s_.bonds;
   x_[cur_].upload(p.position, stream_);
@@ -229,12 +268,12 @@ void CudaBackend<T>::upload() {
   material_.upload(p.material, stream_);
   flags_.upload(p.flags, stream_);
   bPair_.upload(b.pair, stream_);
-  bRadius_.upload(b.radius, stream_);
-  bRest_.upload(b.restLength, stream_);
+  uploadAs(bRadius_, b.radius, stream_);
+  uploadAs(bRest_, b.restLength, stream_);
   bMaterial_.upload(b.material, stream_);
-  bShear_.upload(b.shearForce, stream_);
-  bBending_.upload(b.bendingMoment, stream_);
-  bTorsion_.upload(b.torsionMoment, stream_);
+  uploadAs(bShear_, b.shearForce, stream_);
+  uploadAs(bBending_, b.bendingMoment, stream_);
+  uploadAs(bTorsion_, b.torsionMoment, stream_);
   bStatus_.upload(b.status, stream_);
   wallShear_.upload(s_.wallShear, stream_);
   nl_.pairs.upload(s_.contacts.pair, stream_);
@@ -246,14 +285,14 @@ void CudaBackend<T>::upload() {
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));
 }
 
-template <class T>
-void CudaBackend<T>::stateChanged() {
+template <class T, class B>
+void CudaBackend<T, B>::stateChanged() {
   upload();
   rebuildRequested_ = true;
 }
 
-template <class T>
-void CudaBackend<T>::syncToHost() {
+template <class T, class B>
+void CudaBackend<T, B>::syncToHost() {
   ParticleArrays<T>& p = s_.particles;
   BondArrays<T>& b = s_.bonds;
   x_[cur_].download(p.position, stream_);
@@ -262,43 +301,43 @@ void CudaBackend<T>::syncToHost() {
   f_.download(p.force, stream_);
   t_.download(p.torque, stream_);
   flags_.download(p.flags, stream_);
-  bShear_.download(b.shearForce, stream_);
-  bBending_.download(b.bendingMoment, stream_);
-  bTorsion_.download(b.torsionMoment, stream_);
+  downloadAs(bShear_, b.shearForce, stream_);
+  downloadAs(bBending_, b.bendingMoment, stream_);
+  downloadAs(bTorsion_, b.torsionMoment, stream_);
   bStatus_.download(b.status, stream_);
   wallShear_.download(s_.wallShear, stream_);
   nl_.pairs.download(s_.contacts.pair, stream_);
   contactShear_.download(s_.contacts.shear, stream_);
 }
 
-template <class T>
-void CudaBackend<T>::syncGeometryToHost() {
+template <class T, class B>
+void CudaBackend<T, B>::syncGeometryToHost() {
   x_[cur_].download(s_.particles.position, stream_);
   bStatus_.download(s_.bonds.status, stream_);
 }
 
-template <class T>
-void CudaBackend<T>::geometryChanged() {
+template <class T, class B>
+void CudaBackend<T, B>::geometryChanged() {
   radius_.upload(s_.particles.radius, stream_);
-  bRadius_.upload(s_.bonds.radius, stream_);
-  bRest_.upload(s_.bonds.restLength, stream_);
+  uploadAs(bRadius_, s_.bonds.radius, stream_);
+  uploadAs(bRest_, s_.bonds.restLength, stream_);
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // pageable host memory
 }
 
 // The checkpoint's loads and histories replace what prime() computed at dt = 0. The gather of
 // prime() also drifted the next step from its own forces: drop that drift, so the next step runs
 // the stand-alone one (the same nextDrift) from the restored forces.
-template <class T>
-void CudaBackend<T>::loadsRestored() {
+template <class T, class B>
+void CudaBackend<T, B>::loadsRestored() {
   const ParticleArrays<T>& p = s_.particles;
   const BondArrays<T>& b = s_.bonds;
   if (s_.contacts.pair.size() != nl_.pairs.size() || s_.contacts.shear.size() != nl_.pairs.size())
     throw std::runtime_error("CUDA backend: restored contact history does not match the device list");
   f_.upload(p.force, stream_);
   t_.upload(p.torque, stream_);
-  bShear_.upload(b.shearForce, stream_);
-  bBending_.upload(b.bendingMoment, stream_);
-  bTorsion_.upload(b.torsionMoment, stream_);
+  uploadAs(bShear_, b.shearForce, stream_);
+  uploadAs(bBending_, b.bendingMoment, stream_);
+  uploadAs(bTorsion_, b.torsionMoment, stream_);
   bStatus_.upload(b.status, stream_);
   wallShear_.upload(s_.wallShear, stream_);
   contactShear_.upload(s_.contacts.shear, stream_);
@@ -306,15 +345,15 @@ void CudaBackend<T>::loadsRestored() {
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // pageable host memory
 }
 
-template <class T>
-void CudaBackend<T>::readBlock() {
+template <class T, class B>
+void CudaBackend<T, B>::readBlock() {
   PBPM_CUDA_CHECK(cudaMemcpyAsync(hostBlock_, block(), sizeof(cuda::StepBlock), cudaMemcpyDeviceToHost, stream_));
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));
   ++syncs_;
 }
 
-template <class T>
-void CudaBackend<T>::prime(StepStats& out) {
+template <class T, class B>
+void CudaBackend<T, B>::prime(StepStats& out) {
   out.broken.clear();
   out.removed.clear();
   moveWalls(s_, setup_);
@@ -326,8 +365,8 @@ void CudaBackend<T>::prime(StepStats& out) {
   finish(out);
 }
 
-template <class T>
-void CudaBackend<T>::step(StepStats& out) {
+template <class T, class B>
+void CudaBackend<T, B>::step(StepStats& out) {
   out.broken.clear();
   out.removed.clear();
   out.neighboursRebuilt = false;
@@ -359,8 +398,8 @@ void CudaBackend<T>::step(StepStats& out) {
 }
 
 // CpuBackend::removeLeaving on downloaded copies (rare: a particle left the domain).
-template <class T>
-void CudaBackend<T>::removeLeaving(StepStats& out) {
+template <class T, class B>
+void CudaBackend<T, B>::removeLeaving(StepStats& out) {
   leaving_.download(hLeaving_, stream_);
   x_[cur_].download(hX_, stream_);
   bStatus_.download(hStatus_, stream_);
@@ -386,8 +425,8 @@ void CudaBackend<T>::removeLeaving(StepStats& out) {
   rebuildRequested_ = true;
 }
 
-template <class T>
-void CudaBackend<T>::rebuild() {
+template <class T, class B>
+void CudaBackend<T, B>::rebuild() {
   prevPairs_.swap(nl_.pairs);
   prevShear_.swap(contactShear_);
   nl_.build(particles(), setup_.skin, stream_);
@@ -403,24 +442,24 @@ void CudaBackend<T>::rebuild() {
 
 // Bond loads, pair loads, gather + walls + second half kick (CpuBackend's bondLoads, pairLoads,
 // gather).
-template <class T>
-void CudaBackend<T>::forces(T dt, bool kick) {
+template <class T, class B>
+void CudaBackend<T, B>::forces(T dt, bool kick) {
   const cuda::ParticleView<T> p = particles();
   const cuda::TableView<T> tab = tables();
-  const cuda::LoadView<T> bl{bLoad_.data()};
-  cuda::launchBondLoads<T>(p, bonds(), bl, tab, dt, events_.data(), block(), stream_);
+  const cuda::LoadView<B> bl{bLoad_.data()};
+  cuda::launchBondLoads<T, B>(p, bonds(), bl, dBond_.data(), B(dt), events_.data(), block(), stream_);
   const cuda::PairView<T> c = pairs();
   if (setup_.contacts) cuda::launchPairLoads<T>(p, c, tab, dt, stream_);
   const cuda::WallSet<T> ws = walls();
   gatherPartial_.resize(std::size_t(cuda::kSumWall + 3 * ws.count) * cuda::gatherBlocks(p.n));
-  cuda::launchGather<T>(p, {dBondStart_.data(), dBondEntry_.data()}, bl, c, setup_.contacts, ws, wallShear_.data(),
+  cuda::launchGather<T, B>(p, {dBondStart_.data(), dBondEntry_.data()}, bl, c, setup_.contacts, ws, wallShear_.data(),
                         tab, setup_.gravity, dt, T(0.5 * setup_.dt), kick, nextDrift(),
                         gatherPartial_.data(), stream_);
   nextValid_ = true;
 }
 
-template <class T>
-void CudaBackend<T>::finish(StepStats& out) {
+template <class T, class B>
+void CudaBackend<T, B>::finish(StepStats& out) {
   const std::size_t walls = s_.walls.size();
   if (s_.particles.size() == 0) {  // no gather ran: this block's sums stay zero; zero the next one, copy
     PBPM_CUDA_CHECK(cudaMemsetAsync(block_.data() + (blk_ ^ 1), 0, sizeof(cuda::StepBlock), stream_));
@@ -456,8 +495,8 @@ void CudaBackend<T>::finish(StepStats& out) {
   }
 }
 
-template <class T>
-Energies CudaBackend<T>::energies() {
+template <class T, class B>
+Energies CudaBackend<T, B>::energies() {
   const cuda::ParticleView<T> p = particles();
   const cuda::TableView<T> tab = tables();
   const std::size_t n = p.n, nb = s_.bonds.size();
@@ -466,7 +505,7 @@ Energies CudaBackend<T>::energies() {
   double* out = energyOut_.data();
   cuda::launchParticleEnergy<T>(p, walls(), wallShear_.data(), tab, scratch_.data(), stream_);
   cuda::launchReduce(scratch_.data(), 3, p.n, -1, partial_.data(), out, stream_);
-  cuda::launchBondEnergy<T>(p, bonds(), tab, scratch_.data(), stream_);
+  cuda::launchBondEnergy<T, B>(p, bonds(), dBond_.data(), scratch_.data(), stream_);
   cuda::launchReduce(scratch_.data(), 1, static_cast<std::uint32_t>(nb), -1, partial_.data(), out + 3, stream_);
   if (setup_.contacts) {
     cuda::launchContactEnergy<T>(p, c, tab, scratch_.data(), stream_);
@@ -484,13 +523,17 @@ Energies CudaBackend<T>::energies() {
 
 template <class T>
 std::unique_ptr<Backend<T>> makeCudaBackend(State<T>& state, const Scene& scene) {
+  if constexpr (std::is_same_v<T, double>)
+    if (scene.mixedPrecision) return std::make_unique<CudaBackend<double, float>>(state, scene);
   return std::make_unique<CudaBackend<T>>(state, scene);
 }
 
 template <class T>
 CudaBackendInfo cudaBackendInfo(const Backend<T>& backend) {
-  const auto* b = dynamic_cast<const CudaBackend<T>*>(&backend);
-  return b ? b->info() : CudaBackendInfo{};
+  if (const auto* b = dynamic_cast<const CudaBackend<T>*>(&backend)) return b->info();
+  if constexpr (std::is_same_v<T, double>)
+    if (const auto* b = dynamic_cast<const CudaBackend<double, float>*>(&backend)) return b->info();
+  return CudaBackendInfo{};
 }
 
 template std::unique_ptr<Backend<double>> makeCudaBackend<double>(State<double>&, const Scene&);

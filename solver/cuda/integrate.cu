@@ -94,8 +94,8 @@ struct Gathered {
   Predicted next;
 };
 
-template <class T>
-__device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const BondCsr& csr, const LoadView<T>& bondLoad,
+template <class T, class B>
+__device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const BondCsr& csr, const LoadView<B>& bondLoad,
                                      const PairView<T>& pairs, bool usePairs, const WallSet<T>& walls,
                                      Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt, T half,
                                      bool kick, const NextDrift<T>& next, double* wallForce) {
@@ -107,7 +107,7 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
     return g;
   }
   Vec3<T> f = zero3<T>(), t = zero3<T>();
-  // The bond loads, added in CSR order as the CPU does (cuda::LoadView). The records sit at
+  // The bond loads (of the bond type B, added in T), in CSR order as the CPU does (cuda::LoadView). The records sit at
   // scattered bond indices: issue kBatch of them before the first use (memory-level parallelism),
   // then add them in CSR order.
   {
@@ -116,28 +116,28 @@ __device__ inline Gathered gatherOne(ParticleView<T>& p, std::uint32_t k, const 
     std::uint32_t e = csr.start[k];
     for (; e + kBatch <= eEnd; e += kBatch) {
       std::uint32_t entry[kBatch];
-      Vec3<T> bf[kBatch], bt[kBatch];
+      Vec3<B> bf[kBatch], bt[kBatch];
 #pragma unroll
       for (int u = 0; u < kBatch; ++u) entry[u] = csr.entry[e + u];
 #pragma unroll
       for (int u = 0; u < kBatch; ++u) {
-        const Vec3<T>* rec = bondRecord(bondLoad, entry[u] >> 1);
+        const Vec3<B>* rec = bondRecord(bondLoad, entry[u] >> 1);
         bf[u] = rec[0];
         bt[u] = rec[1 + (entry[u] & 1u)];
       }
 #pragma unroll
       for (int u = 0; u < kBatch; ++u) {
-        if (entry[u] & 1u) f += bf[u];
-        else f -= bf[u];
-        t += bt[u];
+        if (entry[u] & 1u) f += vec3Cast<T>(bf[u]);
+        else f -= vec3Cast<T>(bf[u]);
+        t += vec3Cast<T>(bt[u]);
       }
     }
     for (; e < eEnd; ++e) {
       const std::uint32_t entry = csr.entry[e];
-      const Vec3<T>* rec = bondRecord(bondLoad, entry >> 1);
-      if (entry & 1u) f += rec[0];
-      else f -= rec[0];
-      t += rec[1 + (entry & 1u)];
+      const Vec3<B>* rec = bondRecord(bondLoad, entry >> 1);
+      if (entry & 1u) f += vec3Cast<T>(rec[0]);
+      else f -= vec3Cast<T>(rec[0]);
+      t += vec3Cast<T>(rec[1 + (entry & 1u)]);
     }
   }
   if (usePairs) {
@@ -219,8 +219,8 @@ __device__ inline void blockField(double v, int field, bool isMax, double (*sh)[
   if ((threadIdx.x & 31u) == 0) sh[field][threadIdx.x >> 5] = v;
 }
 
-template <class T>
-__global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<T> bondLoad, PairView<T> pairs, bool usePairs,
+template <class T, class B>
+__global__ void gatherKernel(ParticleView<T> p, BondCsr csr, LoadView<B> bondLoad, PairView<T> pairs, bool usePairs,
                              WallSet<T> walls, Vec3<T>* wallShear, TableView<T> tables, Vec3<T> gravity, T dt, T half,
                              bool kick, NextDrift<T> next, double* partial) {
   const std::uint32_t idx = blockIdx.x * blockDim.x + threadIdx.x;
@@ -359,12 +359,12 @@ void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, DampingParams<T> dam
   PBPM_CUDA_LAUNCHED();
 }
 
-template <class T>
-void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, const PairView<T>& pairs, bool usePairs,
+template <class T, class B>
+void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<B> bondLoad, const PairView<T>& pairs, bool usePairs,
                   const WallSet<T>& walls, Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt,
                   T half, bool kick, const NextDrift<T>& next, double* partial, cudaStream_t s) {
   if (p.n == 0) return;
-  gatherKernel<T><<<gatherBlocks(p.n), kThreads, 0, s>>>(p, csr, bondLoad, pairs, usePairs, walls, wallShear, tables,
+  gatherKernel<T, B><<<gatherBlocks(p.n), kThreads, 0, s>>>(p, csr, bondLoad, pairs, usePairs, walls, wallShear, tables,
                                                          gravity, dt, half, kick, next, partial);
   PBPM_CUDA_LAUNCHED();
 }
@@ -400,14 +400,20 @@ void launchReduce(const double* scratch, int fields, std::uint32_t n, int maxFie
 #define PBPM_INSTANTIATE(T)                                                                                          \
   template void launchDrift<T>(const ParticleView<T>&, Vec3<T>, DampingParams<T>, const NextDrift<T>&,               \
                                cudaStream_t);                                                                        \
-  template void launchGather<T>(const ParticleView<T>&, BondCsr, LoadView<T>, const PairView<T>&, bool,              \
-                                const WallSet<T>&, Vec3<T>*, const TableView<T>&, Vec3<T>, T, T, bool,               \
-                                const NextDrift<T>&, double*, cudaStream_t);                                         \
   template void launchClearRemoved<T>(const ParticleView<T>&, const std::uint32_t*, std::uint32_t, cudaStream_t);    \
   template void launchParticleEnergy<T>(const ParticleView<T>&, const WallSet<T>&, const Vec3<T>*,                   \
                                         const TableView<T>&, double*, cudaStream_t);
 PBPM_INSTANTIATE(double)
 PBPM_INSTANTIATE(float)
+#undef PBPM_INSTANTIATE
+
+#define PBPM_INSTANTIATE(T, B)                                                                                    \
+  template void launchGather<T, B>(const ParticleView<T>&, BondCsr, LoadView<B>, const PairView<T>&, bool,          \
+                                   const WallSet<T>&, Vec3<T>*, const TableView<T>&, Vec3<T>, T, T, bool,           \
+                                   const NextDrift<T>&, double*, cudaStream_t);
+PBPM_INSTANTIATE(double, double)
+PBPM_INSTANTIATE(double, float)
+PBPM_INSTANTIATE(float, float)
 #undef PBPM_INSTANTIATE
 
 }  // namespace pbpm::cuda

@@ -40,6 +40,8 @@ struct BondView {
   std::uint32_t n;
 };
 
+// Bond fields and loads are of the bond type B: T, or float under mixed precision (T = double,
+// Scene::mixedPrecision; the law on mixedBond's rounded difference and double stretch).
 // Bond loads of the current step: one 3-vector record per bond in bond order, force[3 b] the force
 // on j, force[3 b + 1 + end] the torque on i (end 0) or j (end 1), written coalesced; the gather
 // reads them through the CSR entries (scattered bond indices, but one record: 1-2 sectors per
@@ -76,9 +78,10 @@ struct PairView {
   std::uint32_t n;
 };
 
+// The contact and damping constants (the bond kernels take their BondParams<B> on their own: under
+// mixed precision they are float while these are double).
 template <class T>
 struct TableView {
-  const BondParams<T>* bond;
   const ContactParams<T>* particle;  // [a * materials + b]
   const ContactParams<T>* wall;      // [wall material * materials + particle material]
   std::uint32_t materials;
@@ -152,8 +155,8 @@ void launchDrift(const ParticleView<T>& p, Vec3<T> gravity, DampingParams<T> dam
 // the last block to finish reduces them in a fixed order into next.block->sums and publishes the
 // block (NextDrift::publish).
 inline unsigned gatherBlocks(std::uint32_t n) { return static_cast<unsigned>((std::size_t(n) + kThreads - 1) / kThreads); }
-template <class T>
-void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<T> bondLoad, const PairView<T>& pairs, bool usePairs,
+template <class T, class B>
+void launchGather(const ParticleView<T>& p, BondCsr csr, LoadView<B> bondLoad, const PairView<T>& pairs, bool usePairs,
                   const WallSet<T>& walls, Vec3<T>* wallShear, const TableView<T>& tables, Vec3<T> gravity, T dt,
                   T half, bool kick, const NextDrift<T>& next, double* partial, cudaStream_t s);
 template <class T>
@@ -167,12 +170,12 @@ inline constexpr unsigned kReduceChunks = 128;
 void launchReduce(const double* scratch, int fields, std::uint32_t n, int maxField, double* partial, double* out,
                   cudaStream_t s);
 
-// bonds.cu
-template <class T>
-void launchBondLoads(const ParticleView<T>& p, const BondView<T>& b, LoadView<T> load, const TableView<T>& tables,
-                     T dt, DeviceBreak* events, StepBlock* block, cudaStream_t s);
-template <class T>
-void launchBondEnergy(const ParticleView<T>& p, const BondView<T>& b, const TableView<T>& tables, double* scratch,
+// bonds.cu (B: the bond type, T or float)
+template <class T, class B>
+void launchBondLoads(const ParticleView<T>& p, const BondView<B>& b, LoadView<B> load, const BondParams<B>* params,
+                     B dt, DeviceBreak* events, StepBlock* block, cudaStream_t s);
+template <class T, class B>
+void launchBondEnergy(const ParticleView<T>& p, const BondView<B>& b, const BondParams<B>* params, double* scratch,
                       cudaStream_t s);
 
 // contacts.cu

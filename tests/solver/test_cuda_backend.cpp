@@ -282,8 +282,9 @@ std::unique_ptr<Backend<T>> cudaFactory(State<T>& state, const ModelTables<T>&, 
 using test::sameBytes;
 
 template <class T>
-void expectRestartIsBitwise(BackendFactory<T> factory) {
+void expectRestartIsBitwise(BackendFactory<T> factory, bool mixed = false) {
   Scene s = randomScene(6, 5, 4, 17, 8.0);
+  s.mixedPrecision = mixed;
   s.bondMaterials[0].normalStrength = s.bondMaterials[0].shearStrength = 1.5e6;  // bonds break before and after the restart point (printed)
   s.particleContact.rollingFriction = 0.05;
   s.damping.kind = DampingKind::Local;
@@ -338,8 +339,87 @@ TEST(CudaBackend, RestoredRunIsBitwiseTheUninterruptedOneInFloat) {
   expectRestartIsBitwise<float>(cudaFactory<float>);
 }
 
+TEST(CudaBackend, RestoredRunIsBitwiseTheUninterruptedOneInMixed) {
+  SKIP_WITHOUT_GPU();
+  expectRestartIsBitwise<double>(cudaFactory<double>, true);
+}
+
 // The same on the CPU backend (runs without a device: the restore path both backends share).
 TEST(CudaBackend, RestoredRunIsBitwiseTheUninterruptedOneOnTheCpu) { expectRestartIsBitwise<double>(nullptr); }
+TEST(CudaBackend, RestoredRunIsBitwiseTheUninterruptedOneOnTheCpuInMixed) {
+  expectRestartIsBitwise<double>(nullptr, true);
+}
+
+// Mixed precision (Scene::mixedPrecision): the CUDA backend is the CPU's mixed backend bit for bit
+// (the same float law on the same rounded inputs, float loads summed in double in the same order):
+// every step's events and neighbour rebuilds, and at the end every state array, exactly; the
+// reduced sums (kinetic energy, energies) to the last bits of their different summation trees.
+TEST(CudaBackend, MixedBackendIsTheCpuMixedBitForBit) {
+  SKIP_WITHOUT_GPU();
+  Scene s = randomScene(14, 14, 14, 11);
+  s.mixedPrecision = true;
+  Pair<double> p(s);
+  p.cpu->prime(p.cpuStats);
+  p.gpu->prime(p.gpuStats);
+  int rebuilds = 0;
+  for (int k = 0; k < 200 && !HasFatalFailure(); ++k) {
+    p.cpu->step(p.cpuStats);
+    p.gpu->step(p.gpuStats);
+    rebuilds += p.cpuStats.neighboursRebuilt;
+    expectSameEvents(p.cpuStats, p.gpuStats, p.cpuState.step);
+    // the sums' trees differ (TBB's fixed grain against the blocks'): the last bits of the sum
+    expectNearRel(p.gpuStats.kineticEnergy, p.cpuStats.kineticEnergy, 1e-12, "kinetic energy");
+  }
+  p.gpu->syncToHost();
+  const State<double>& c = p.cpuState;
+  const State<double>& g = p.gpuState;
+  std::printf("mixed, 200 steps: %d rebuilds, max |dx|/R = %.3g\n", rebuilds,
+              maxDiff(g.particles.position, c.particles.position) / test::kRadius);
+  EXPECT_GT(rebuilds, 0);
+  EXPECT_TRUE(sameBytes(g.particles.position, c.particles.position));
+  EXPECT_TRUE(sameBytes(g.particles.velocity, c.particles.velocity));
+  EXPECT_TRUE(sameBytes(g.particles.angularVelocity, c.particles.angularVelocity));
+  EXPECT_TRUE(sameBytes(g.particles.force, c.particles.force));
+  EXPECT_TRUE(sameBytes(g.particles.torque, c.particles.torque));
+  EXPECT_TRUE(sameBytes(g.bonds.shearForce, c.bonds.shearForce));
+  EXPECT_TRUE(sameBytes(g.bonds.bendingMoment, c.bonds.bendingMoment));
+  EXPECT_TRUE(sameBytes(g.bonds.torsionMoment, c.bonds.torsionMoment));
+  EXPECT_TRUE(sameBytes(g.contacts.shear, c.contacts.shear));
+  const Energies ec = p.cpu->energies(), eg = p.gpu->energies();
+  expectNearRel(eg.bond, ec.bond, 1e-12, "bond energy");
+  expectNearRel(eg.total(), ec.total(), 1e-12, "total energy");
+}
+
+// Mixed precision against double on the CPU (runs without a device): after 200 steps of the
+// random scene (bonds, contacts, rebuilds, a wall) the positions agree with double's far closer than
+// float's (FloatBackendAgreesWithinItsTolerance: 1e-4 R), and the springs hold float values.
+TEST(CudaBackend, MixedAgreesWithDoubleOnTheCpu) {
+  Scene s = randomScene(12, 12, 12, 5);
+  State<double> d = makeState<double>(s);
+  CpuBackend<double> dbl(d, makeModelTables<double>(s), s);
+  Scene sm = s;
+  sm.mixedPrecision = true;
+  State<double> m = makeState<double>(sm);
+  CpuBackend<double> mix(m, makeModelTables<double>(sm), sm);
+  State<float> f = makeState<float>(s);
+  CpuBackend<float> flt(f, makeModelTables<float>(s), s);
+  StepStats a, b, c;
+  dbl.prime(a);
+  mix.prime(b);
+  flt.prime(c);
+  for (int k = 0; k < 200; ++k) {
+    dbl.step(a);
+    mix.step(b);
+    flt.step(c);
+  }
+  const double r = test::kRadius;
+  const double dxMixed = maxDiff(m.particles.position, d.particles.position);
+  const double dxFloat = maxDiff(f.particles.position, d.particles.position);
+  std::printf("200 steps against double: mixed max |dx|/R = %.3g, float %.3g\n", dxMixed / r, dxFloat / r);
+  EXPECT_LE(dxMixed, 1e-5 * r);
+  EXPECT_LT(dxMixed, dxFloat);
+  for (const Vec3d& x : m.bonds.shearForce) ASSERT_EQ(double(float(x.x)), x.x);
+}
 
 }  // namespace
 }  // namespace pbpm
