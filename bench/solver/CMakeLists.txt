@@ -10,6 +10,9 @@ if(PELLETBPM_HAVE_CUDA AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench_gpu_step.cpp
   add_executable(bench_gpu_step bench_gpu_step.cpp)
   target_link_libraries(bench_gpu_step PRIVATE pbpm_solver_cuda CLI11::CLI11)
   target_include_directories(bench_gpu_step PRIVATE ${PROJECT_SOURCE_DIR}/bench)
+  # The traffic experiment of issue 12 (records + gather against fixed-point atomics; CUDA only).
+  add_executable(bench_atomics bench_atomics.cu)
+  set_target_properties(bench_atomics PROPERTIES CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON)
 endif()
 
 # Speed against error of the precisions (CPU float/double; GPU too when CUDA is built).

@@ -217,6 +217,28 @@ TEST(Restart, FloatContinuedRunIsBitwiseTheUninterruptedOne) {
   EXPECT_FALSE(allFloats(y));
 }
 
+// A mixed-precision run (bonds in float, particles in double) continues bit for bit in mixed: the
+// checkpoint says "mixed", its bond springs are floats widened, its positions are not.
+TEST(Restart, MixedContinuedRunIsBitwiseTheUninterruptedOne) {
+  ContinuedRun r;
+  ASSERT_NO_FATAL_FAILURE(continuedRun("m", "mixed", r));
+  EXPECT_EQ(r.mid.precision, "mixed");
+  EXPECT_EQ(r.c.precision, "mixed");
+  const auto& b = r.mid.state.bonds;
+  const auto isFloat = [](double v) { return double(float(v)) == v; };
+  EXPECT_TRUE(std::all_of(b.torsionMoment.begin(), b.torsionMoment.end(), isFloat));
+  EXPECT_TRUE(std::all_of(b.shearForce.begin(), b.shearForce.end(),
+                          [&](const Vec3d& x) { return isFloat(x.x) && isFloat(x.y) && isFloat(x.z); }));
+  EXPECT_FALSE(allFloats(r.mid));  // the particles are double
+  // --precision double on the mixed checkpoint is refused like any other precision
+  try {
+    run((dir() / "mfull.toml").string(), "mx.h5", "mb.h5", "double");
+    ADD_FAILURE() << "--precision double continued a mixed run";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ran in precision mixed"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Restart, PrecisionOtherThanTheCheckpointsIsInputError) {
   const std::string half = writeScene("phalf.toml", "[stop]\nmax_steps = 20\n");
   const std::string full = writeScene("pfull.toml", "");
