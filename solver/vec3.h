@@ -43,7 +43,17 @@ template <class T> PBPM_HD Vec3<T> cross(const Vec3<T>& a, const Vec3<T>& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 template <class T> PBPM_HD T norm2(const Vec3<T>& a) { return dot(a, a); }
-template <class T> PBPM_HD T norm(const Vec3<T>& a) { return std::sqrt(dot(a, a)); }
+// Unqualified sqrt / fabs (after using std::...): the CPU's SIMD packs (solver/cpu/simd.h) bring
+// their own by argument-dependent lookup, so the laws instantiate on them unchanged.
+template <class T> PBPM_HD T norm(const Vec3<T>& a) {
+  using std::sqrt;
+  return sqrt(dot(a, a));
+}
+
+// c ? a : b, written as a call so that the laws also run on SIMD packs (solver/cpu/simd.h), whose
+// comparisons give lane masks and whose pick takes both sides; the scalar laws compute both sides
+// where they use pick (each is needed in the common case anyway).
+template <class T> PBPM_HD T pick(bool c, const T& a, const T& b) { return c ? a : b; }
 
 // The part of v perpendicular to the unit vector n.
 template <class T> PBPM_HD Vec3<T> tangential(const Vec3<T>& v, const Vec3<T>& n) { return v - n * dot(v, n); }
@@ -72,7 +82,7 @@ struct FrameRotation {
 
   PBPM_HD FrameRotation(const Vec3<T>& a, const Vec3<T>& b, T phi) {
     const T onePlusC = T(1) + dot(a, b);
-    const Vec3<T> g1 = onePlusC > T(1e-6) ? cross(a, b) * (T(1) / onePlusC) : Vec3<T>{T(0), T(0), T(0)};
+    const Vec3<T> g1 = pick(onePlusC > T(1e-6), cross(a, b) * (T(1) / onePlusC), Vec3<T>{T(0), T(0), T(0)});
     const Vec3<T> g2 = b * (T(0.5) * phi);
     g = g1 + g2 + cross(g2, g1);
     s = T(2) / (T(1) + dot(g, g));

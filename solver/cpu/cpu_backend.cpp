@@ -5,8 +5,16 @@
 #include <type_traits>
 
 #include "solver/cpu/parallel.h"
+#include "solver/cpu/simd.h"
 #include "solver/models/breakage.h"
 #include "solver/models/integrate.h"
+
+#ifndef PBPM_LANES_F
+#define PBPM_LANES_F 4
+#endif
+#ifndef PBPM_LANES_D
+#define PBPM_LANES_D 2
+#endif
 
 namespace pbpm {
 
@@ -32,6 +40,73 @@ struct Sums {
     return *this;
   }
 };
+
+// Bonds [k0, k0 + N) at once in the law's type B (T, or float under mixed precision): the law on
+// SIMD packs (solver/cpu/simd.h), lane by lane the scalar law bit for bit (tests/solver/test_simd),
+// hence the CUDA kernel's. Every lane computes on its own bond's data (a lane past the end on the
+// last bond's); only intact bonds store their springs and loads. Returns the bonds that broke.
+template <class B, int N, class T>
+std::uint64_t bondGroup(std::size_t k0, const ParticleArrays<T>& p, BondArrays<T>& b,
+                        const std::vector<BondParams<B>>& params, B dt, std::vector<Vec3<T>>& force,
+                        std::vector<Vec3<T>>& torqueI, std::vector<Vec3<T>>& torqueJ) {
+  using P = cpu::Pack<B, N>;
+  constexpr bool kMixed = !std::is_same_v<B, T>;
+  const std::size_t nb = b.size();
+  Vec3<P> xi, xj, vi, vj, wi, wj, hs, hb;
+  P radius, rest, stretch, ht, e, g, sn, st;
+  for (int l = 0; l < N; ++l) {
+    const std::size_t k = std::min(k0 + l, nb - 1);
+    const auto [i, j] = b.pair[k];
+    const BondParams<B>& q = params[b.material[k]];
+    e.set(l, q.youngsModulus), g.set(l, q.shearModulus), sn.set(l, q.normalStrength), st.set(l, q.shearStrength);
+    radius.set(l, B(b.radius[k])), rest.set(l, B(b.restLength[k]));
+    if constexpr (kMixed) {
+      const MixedBond m = mixedBond(p.position[i], p.position[j], p.velocity[i], p.velocity[j], p.angularVelocity[i],
+                                    p.angularVelocity[j], B(b.restLength[k]));
+      cpu::setLane(xi, l, m.ends.xi), cpu::setLane(xj, l, m.ends.xj);
+      cpu::setLane(vi, l, m.ends.vi), cpu::setLane(vj, l, m.ends.vj);
+      cpu::setLane(wi, l, m.ends.wi), cpu::setLane(wj, l, m.ends.wj);
+      stretch.set(l, m.stretch);
+    } else {
+      cpu::setLane(xi, l, p.position[i]), cpu::setLane(xj, l, p.position[j]);
+      cpu::setLane(vi, l, p.velocity[i]), cpu::setLane(vj, l, p.velocity[j]);
+      cpu::setLane(wi, l, p.angularVelocity[i]), cpu::setLane(wj, l, p.angularVelocity[j]);
+    }
+    cpu::setLane(hs, l, vec3Cast<B>(b.shearForce[k]));
+    cpu::setLane(hb, l, vec3Cast<B>(b.bendingMoment[k]));
+    ht.set(l, B(b.torsionMoment[k]));
+  }
+  BondHistory<P> h{hs, hb, ht};
+  const BondLoad<P> load = bondUpdate(BondParams<P>{e, g, sn, st}, radius, rest, BondEnds<P>{xi, xj, vi, vj, wi, wj},
+                                      P(dt), h, kMixed ? &stretch : nullptr);
+  const BondStress<P> stress = bondStress(radius, load.normalForce, h);
+  std::uint64_t broke = 0;
+  for (int l = 0; l < N && k0 + l < nb; ++l) {
+    const std::size_t k = k0 + l;
+    if (b.status[k] != kBondIntact) {
+      force[k] = torqueI[k] = torqueJ[k] = zero3<T>();
+      continue;
+    }
+    b.shearForce[k] = vec3Cast<T>(cpu::lane(h.shearForce, l));
+    b.bendingMoment[k] = vec3Cast<T>(cpu::lane(h.bendingMoment, l));
+    b.torsionMoment[k] = T(h.torsionMoment[l]);
+    const std::uint8_t mode = bondBreakage(params[b.material[k]], BondStress<B>{stress.normal[l], stress.shear[l]});
+    if (mode != kBondIntact) {
+      b.status[k] = mode | kJustBroke;
+      force[k] = torqueI[k] = torqueJ[k] = zero3<T>();
+      ++broke;
+      continue;
+    }
+    force[k] = vec3Cast<T>(cpu::lane(load.forceJ, l));
+    torqueI[k] = vec3Cast<T>(cpu::lane(load.torqueI, l));
+    torqueJ[k] = vec3Cast<T>(cpu::lane(load.torqueJ, l));
+  }
+  return broke;
+}
+
+// Lanes per group: one SSE register of the law's type (tuned in bench/NOTES.md, session 13).
+template <class B>
+inline constexpr int kBondLanes = sizeof(B) == 4 ? PBPM_LANES_F : PBPM_LANES_D;
 
 }  // namespace
 
@@ -176,48 +251,17 @@ template <class T>
 void CpuBackend<T>::bondLoads(T dt, StepStats& out) {
   const ParticleArrays<T>& p = s_.particles;
   BondArrays<T>& b = s_.bonds;
-  // One bond's step in the law's precision B (T, or float under mixed precision): springs read and
-  // written back through State's T arrays, loads stored in T (both exact conversions from float).
-  const auto update = [&]<class B>(std::size_t k, const BondParams<B>& par, const BondEnds<B>& ends, B dtB,
-                                   const B* stretch) {
-    BondHistory<B> h{vec3Cast<B>(b.shearForce[k]), vec3Cast<B>(b.bendingMoment[k]), B(b.torsionMoment[k])};
-    const B radius = B(b.radius[k]);
-    const BondLoad<B> load = bondUpdate(par, radius, B(b.restLength[k]), ends, dtB, h, stretch);
-    b.shearForce[k] = vec3Cast<T>(h.shearForce);
-    b.bendingMoment[k] = vec3Cast<T>(h.bendingMoment);
-    b.torsionMoment[k] = T(h.torsionMoment);
-    const std::uint8_t mode = bondBreakage(par, bondStress(radius, load.normalForce, h));
-    if (mode == kBondIntact) {
-      bondForce_[k] = vec3Cast<T>(load.forceJ);
-      bondTorqueI_[k] = vec3Cast<T>(load.torqueI);
-      bondTorqueJ_[k] = vec3Cast<T>(load.torqueJ);
-    }
-    return mode;
-  };
-  const std::uint64_t broke = deterministicSum<std::uint64_t>(b.size(), [&](std::size_t k, std::uint64_t& count) {
-    if (b.status[k] != kBondIntact) {
-      bondForce_[k] = bondTorqueI_[k] = bondTorqueJ_[k] = zero3<T>();
-      return;
-    }
-    const auto [i, j] = b.pair[k];
-    const std::uint8_t mode = [&] {
-      if constexpr (std::is_same_v<T, double>)
-        if (mixed_) {
-          const MixedBond m = mixedBond(p.position[i], p.position[j], p.velocity[i], p.velocity[j],
-                                        p.angularVelocity[i], p.angularVelocity[j], float(b.restLength[k]));
-          return update(k, bondFloat_[b.material[k]], m.ends, float(dt), &m.stretch);
-        }
-      return update(k, tables_.bond[b.material[k]],
-                    BondEnds<T>{p.position[i], p.position[j], p.velocity[i], p.velocity[j], p.angularVelocity[i],
-                                p.angularVelocity[j]},
-                    dt, static_cast<const T*>(nullptr));
-    }();
-    if (mode != kBondIntact) {
-      b.status[k] = mode | kJustBroke;
-      bondForce_[k] = bondTorqueI_[k] = bondTorqueJ_[k] = zero3<T>();
-      ++count;
-    }
-  });
+  const std::uint64_t broke = [&] {
+    const auto grouped = [&]<class B>(const std::vector<BondParams<B>>& params, B dtB) {
+      constexpr int N = kBondLanes<B>;
+      return deterministicSum<std::uint64_t>((b.size() + N - 1) / N, [&](std::size_t grp, std::uint64_t& count) {
+        count += bondGroup<B, N>(grp * N, p, b, params, dtB, bondForce_, bondTorqueI_, bondTorqueJ_);
+      });
+    };
+    if constexpr (std::is_same_v<T, double>)
+      if (mixed_) return grouped(bondFloat_, float(dt));
+    return grouped(tables_.bond, dt);
+  }();
   if (!broke) return;
   for (std::size_t k = 0; k < b.size(); ++k) {
     if (!(b.status[k] & kJustBroke)) continue;

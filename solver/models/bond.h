@@ -104,10 +104,9 @@ PBPM_HD BondLoad<T> bondUpdate(const BondParams<T>& p, T radius, T restLength, c
   // Coincident ends (only reachable by a violent collapse) have no axis: take the other step's so
   // the loads stay finite (x if neither has one).
   const T tiny = T(1e-9) * restLength;
-  const Vec3<T> nPrev = lengthPrev > tiny ? dPrev / lengthPrev
-                        : length > tiny   ? d / length
-                                          : Vec3<T>{T(1), T(0), T(0)};
-  const Vec3<T> n = length > tiny ? d / length : nPrev;
+  const Vec3<T> nNow = d / length, nBefore = dPrev / lengthPrev;  // (both needed in the common case)
+  const Vec3<T> nPrev = pick(lengthPrev > tiny, nBefore, pick(length > tiny, nNow, Vec3<T>{T(1), T(0), T(0)}));
+  const Vec3<T> n = pick(length > tiny, nNow, nPrev);
 
   // Time-reversible frame update: the increment of the step, formed across the mid-step axis m,
   // is added half before and half after turning the stored load with the step's rotation R (axis

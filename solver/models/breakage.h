@@ -27,10 +27,11 @@ struct BondStress {
 template <class T>
 PBPM_HD BondStress<T> bondStress(T radius, T normalForce, const BondHistory<T>& h) {
   // 1/A = 1/(pi R^2), R/I = 4/(pi R^3), R/J = 2/(pi R^3): one division.
+  using std::fabs;  // unqualified below: SIMD packs bring their own (solver/cpu/simd.h)
   const T invArea = T(1) / (T(3.14159265358979323846) * radius * radius);
   const T rOverJ = T(2) * invArea / radius;
   return {normalForce * invArea + norm(h.bendingMoment) * (T(2) * rOverJ),
-          norm(h.shearForce) * invArea + std::fabs(h.torsionMoment) * rOverJ};
+          norm(h.shearForce) * invArea + fabs(h.torsionMoment) * rOverJ};
 }
 
 // kBondIntact, or the criteria of Eq. 5 that the stress exceeds.

@@ -1,0 +1,106 @@
+#pragma once
+// N-lane packs of float or double for the CPU backend's bond loop (GCC / Clang vector extensions,
+// SSE on the x86-64-v2 baseline). The laws of models/ are templates on their real type; on
+// Pack<T, N> they compute N bonds at once with, per lane, exactly the IEEE operations of the scalar
+// law in the same order (+ - * / and sqrt are correctly rounded in SSE as in scalar code, there is
+// no FMA on x86-64-v2 and no fast-math), so every lane is bit for bit the scalar result — and the
+// CUDA kernels', which call the same law. tests/solver/test_simd.cpp checks it lane by lane.
+//
+// Comparisons give lane masks; pick(mask, a, b) takes both sides (the laws call pick where a
+// scalar would branch: solver/vec3.h). sqrt and fabs are found by argument-dependent lookup (the
+// laws call them unqualified after `using std::sqrt`).
+#include <immintrin.h>
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <type_traits>
+
+#include "solver/vec3.h"
+
+namespace pbpm::cpu {
+
+template <class T, int N>
+struct PackMask;
+
+template <class T, int N>
+struct Pack {
+  typedef T V __attribute__((vector_size(sizeof(T) * N)));
+  V v;
+
+  Pack() = default;
+  explicit Pack(double s) : v(V{} + T(s)) {}  // T(s) per lane: the scalar law's conversion
+  static Pack of(V x) {
+    Pack p;
+    p.v = x;
+    return p;
+  }
+  T operator[](int l) const { return v[l]; }
+  void set(int l, T x) { v[l] = x; }
+
+  Pack& operator+=(const Pack& o) { v += o.v; return *this; }
+  Pack& operator-=(const Pack& o) { v -= o.v; return *this; }
+  Pack& operator*=(const Pack& o) { v *= o.v; return *this; }
+  friend Pack operator+(const Pack& a, const Pack& b) { return of(a.v + b.v); }
+  friend Pack operator-(const Pack& a, const Pack& b) { return of(a.v - b.v); }
+  friend Pack operator*(const Pack& a, const Pack& b) { return of(a.v * b.v); }
+  friend Pack operator/(const Pack& a, const Pack& b) { return of(a.v / b.v); }
+  friend Pack operator-(const Pack& a) { return of(-a.v); }
+  friend PackMask<T, N> operator>(const Pack& a, const Pack& b) { return {a.v > b.v}; }
+  friend PackMask<T, N> operator<(const Pack& a, const Pack& b) { return {a.v < b.v}; }
+};
+
+template <class T, int N>
+struct PackMask {
+  typedef decltype(typename Pack<T, N>::V{} > typename Pack<T, N>::V{}) M;
+  M m;
+};
+
+template <class T, int N>
+Pack<T, N> pick(const PackMask<T, N>& c, const Pack<T, N>& a, const Pack<T, N>& b) {
+  return Pack<T, N>::of(c.m ? a.v : b.v);
+}
+
+template <class T, int N>
+Vec3<Pack<T, N>> pick(const PackMask<T, N>& c, const Vec3<Pack<T, N>>& a, const Vec3<Pack<T, N>>& b) {
+  return {pick(c, a.x, b.x), pick(c, a.y, b.y), pick(c, a.z, b.z)};
+}
+
+// Lane-wise sqrt and |x| (correctly rounded / exact, as std::sqrt and std::fabs).
+template <class T, int N>
+Pack<T, N> sqrt(const Pack<T, N>& a) {
+  using V = typename Pack<T, N>::V;
+  if constexpr (sizeof(V) == 16 && sizeof(T) == 4) {
+    return Pack<T, N>::of((V)_mm_sqrt_ps((__m128)a.v));
+  } else if constexpr (sizeof(V) == 16 && sizeof(T) == 8) {
+    return Pack<T, N>::of((V)_mm_sqrt_pd((__m128d)a.v));
+  } else {
+    V r;
+    for (int l = 0; l < N; ++l) r[l] = std::sqrt(a.v[l]);
+    return Pack<T, N>::of(r);
+  }
+}
+
+template <class T, int N>
+Pack<T, N> fabs(const Pack<T, N>& a) {
+  using V = typename Pack<T, N>::V;
+  using I = std::conditional_t<sizeof(T) == 4, std::int32_t, std::int64_t>;
+  typedef I IV __attribute__((vector_size(sizeof(T) * N)));
+  IV bits = (IV)a.v;
+  bits &= std::numeric_limits<I>::max();  // clear the sign bit, as fabs
+  return Pack<T, N>::of((V)bits);
+}
+
+// Lane l of a pack vector, and its assignment.
+template <class T, int N>
+Vec3<T> lane(const Vec3<Pack<T, N>>& a, int l) {
+  return {a.x[l], a.y[l], a.z[l]};
+}
+template <class T, int N>
+void setLane(Vec3<Pack<T, N>>& a, int l, const Vec3<T>& x) {
+  a.x.set(l, x.x);
+  a.y.set(l, x.y);
+  a.z.set(l, x.z);
+}
+
+}  // namespace pbpm::cpu
