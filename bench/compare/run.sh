@@ -10,7 +10,7 @@
 #   BENCH=build/release/bench/solver/bench_cpu_step OUT=out/compare SIDE=27 STEPS=200 THREADS="1 2" \
 #     bash bench/compare/run.sh
 # Prints (and writes OUT/compare.json) ns per bond-step / per particle-step of each code and the
-# ratios. Needs Debian's `yade` and `liggghts` (apt-get install yade liggghts).
+# ratios (PelletBPM bonded in double and in mixed precision; Yade in double). Needs Debian's `yade` and `liggghts` (apt-get install yade liggghts).
 set -euo pipefail
 : "${BENCH:?path to bench_cpu_step}"
 OUT=${OUT:-out/compare}; SIDE=${SIDE:-27}; STEPS=${STEPS:-200}; THREADS=${THREADS:-1 2}
@@ -19,6 +19,7 @@ mkdir -p "$OUT"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 for t in $THREADS; do
   "$BENCH" --side "$SIDE" --steps "$STEPS" --threads "$t" --export "$OUT/bonded.txt" > "$OUT/pbpm-bonded-$t.json" 2> /dev/null
+  "$BENCH" --side "$SIDE" --steps "$STEPS" --threads "$t" --mixed > "$OUT/pbpm-bonded-mixed-$t.json" 2> /dev/null
   yade -n -x -j"$t" "$HERE/yade_bonded.py" "$OUT/bonded.txt" "$STEPS" 2> "$OUT/yade-$t.log" | grep '^{"code"' > "$OUT/yade-bonded-$t.json"
   "$BENCH" --side "$SIDE" --steps "$STEPS" --threads "$t" --bond-fraction 0 --spacing-ratio 1.98 \
     --export "$OUT/granular.txt" > "$OUT/pbpm-granular-$t.json" 2> /dev/null
@@ -33,6 +34,7 @@ res = {"benchmark": "compare", "cpu": cpu, "cores": len([l for l in open("/proc/
        "steps": steps, "runs": []}
 for t in threads:
     pb = json.load(open(f"{out}/pbpm-bonded-{t}.json"))
+    pm = json.load(open(f"{out}/pbpm-bonded-mixed-{t}.json"))
     ya = json.loads(open(f"{out}/yade-bonded-{t}.json").read())
     pg = json.load(open(f"{out}/pbpm-granular-{t}.json"))
     log = open(f"{out}/lig/log-{t}.txt").read()
@@ -46,7 +48,9 @@ for t in threads:
         "bonded": {"particles": pb["particles"], "bonds": pb["bonds"], "pelletbpm_ns_per_bond_step": pb["ns_per_bond_step"],
                    "yade_ns_per_bond_step": ya["ns_per_bond_step"], "yade_cohesive_interactions": ya["cohesive_interactions"],
                    "yade_bonds_lost": ya["bonds_lost"], "pelletbpm_broken_bonds": pb["broken_bonds"],
-                   "yade_over_pelletbpm": ya["ns_per_bond_step"] / pb["ns_per_bond_step"]},
+                   "yade_over_pelletbpm": ya["ns_per_bond_step"] / pb["ns_per_bond_step"],
+                   "pelletbpm_mixed_ns_per_bond_step": pm["ns_per_bond_step"],
+                   "yade_over_pelletbpm_mixed": ya["ns_per_bond_step"] / pm["ns_per_bond_step"]},
         "granular": {"particles": pg["particles"], "pelletbpm_contact_pairs_listed": pg["contact_pairs_listed"],
                      "liggghts_neighbors": int(pairs[-1]) if pairs else None, "liggghts_procs": int(procs),
                      "pelletbpm_ns_per_particle_step": pb_gran_ns, "liggghts_ns_per_particle_step": lig_ns,

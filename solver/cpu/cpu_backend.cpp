@@ -50,36 +50,53 @@ std::uint64_t bondGroup(std::size_t k0, const ParticleArrays<T>& p, BondArrays<T
                         const std::vector<BondParams<B>>& params, B dt, std::vector<Vec3<T>>& force,
                         std::vector<Vec3<T>>& torqueI, std::vector<Vec3<T>>& torqueJ) {
   using P = cpu::Pack<B, N>;
+  using L3 = cpu::Lanes3<B, N>;
   constexpr bool kMixed = !std::is_same_v<B, T>;
   const std::size_t nb = b.size();
-  Vec3<P> xi, xj, vi, vj, wi, wj, hs, hb;
-  P radius, rest, stretch, ht, e, g, sn, st;
+  L3 xi, xj, vi, vj, wi, wj, hs, hb;
+  alignas(16) B radius[N], rest[N], stretch[N], ht[N], e[N], g[N], sn[N], st[N];
+  cpu::Lanes3<double, N> dd;  // mixed: the ends' difference in double
+  alignas(16) double restD[N];
   for (int l = 0; l < N; ++l) {
     const std::size_t k = std::min(k0 + l, nb - 1);
     const auto [i, j] = b.pair[k];
     const BondParams<B>& q = params[b.material[k]];
-    e.set(l, q.youngsModulus), g.set(l, q.shearModulus), sn.set(l, q.normalStrength), st.set(l, q.shearStrength);
-    radius.set(l, B(b.radius[k])), rest.set(l, B(b.restLength[k]));
-    if constexpr (kMixed) {
-      const MixedBond m = mixedBond(p.position[i], p.position[j], p.velocity[i], p.velocity[j], p.angularVelocity[i],
-                                    p.angularVelocity[j], B(b.restLength[k]));
-      cpu::setLane(xi, l, m.ends.xi), cpu::setLane(xj, l, m.ends.xj);
-      cpu::setLane(vi, l, m.ends.vi), cpu::setLane(vj, l, m.ends.vj);
-      cpu::setLane(wi, l, m.ends.wi), cpu::setLane(wj, l, m.ends.wj);
-      stretch.set(l, m.stretch);
+    e[l] = q.youngsModulus, g[l] = q.shearModulus, sn[l] = q.normalStrength, st[l] = q.shearStrength;
+    radius[l] = B(b.radius[k]), rest[l] = B(b.restLength[k]);
+    if constexpr (kMixed) {  // mixedBond's inputs, its stretch formed for all lanes below
+      const Vec3<T> d = p.position[j] - p.position[i];
+      dd.set(l, d);
+      restD[l] = double(rest[l]);
+      xi.set(l, Vec3<B>{B(0), B(0), B(0)}), xj.set(l, vec3Cast<B>(d));
+      vi.set(l, vec3Cast<B>(p.velocity[i])), vj.set(l, vec3Cast<B>(p.velocity[j]));
+      wi.set(l, vec3Cast<B>(p.angularVelocity[i])), wj.set(l, vec3Cast<B>(p.angularVelocity[j]));
     } else {
-      cpu::setLane(xi, l, p.position[i]), cpu::setLane(xj, l, p.position[j]);
-      cpu::setLane(vi, l, p.velocity[i]), cpu::setLane(vj, l, p.velocity[j]);
-      cpu::setLane(wi, l, p.angularVelocity[i]), cpu::setLane(wj, l, p.angularVelocity[j]);
+      xi.set(l, p.position[i]), xj.set(l, p.position[j]), vi.set(l, p.velocity[i]), vj.set(l, p.velocity[j]);
+      wi.set(l, p.angularVelocity[i]), wj.set(l, p.angularVelocity[j]);
     }
-    cpu::setLane(hs, l, vec3Cast<B>(b.shearForce[k]));
-    cpu::setLane(hb, l, vec3Cast<B>(b.bendingMoment[k]));
-    ht.set(l, B(b.torsionMoment[k]));
+    hs.set(l, vec3Cast<B>(b.shearForce[k]));
+    hb.set(l, vec3Cast<B>(b.bendingMoment[k]));
+    ht[l] = B(b.torsionMoment[k]);
   }
-  BondHistory<P> h{hs, hb, ht};
-  const BondLoad<P> load = bondUpdate(BondParams<P>{e, g, sn, st}, radius, rest, BondEnds<P>{xi, xj, vi, vj, wi, wj},
-                                      P(dt), h, kMixed ? &stretch : nullptr);
-  const BondStress<P> stress = bondStress(radius, load.normalForce, h);
+  if constexpr (kMixed) {  // mixedStretch on pairs of double lanes (mixedBond's stretch, bit for bit)
+    using D2 = cpu::Pack<double, 2>;
+    for (int q = 0; q < N; q += 2) {
+      const Vec3<D2> d{D2::load(dd.x + q), D2::load(dd.y + q), D2::load(dd.z + q)};
+      const D2 s = mixedStretch(d, D2::load(restD + q));
+      stretch[q] = B(s[0]), stretch[q + 1] = B(s[1]);
+    }
+  }
+  BondHistory<P> h{hs.pack(), hb.pack(), P::load(ht)};
+  const P pr = P::load(radius), ps = P::load(stretch);
+  const BondLoad<P> load = bondUpdate(BondParams<P>{P::load(e), P::load(g), P::load(sn), P::load(st)}, pr,
+                                      P::load(rest), BondEnds<P>{xi.pack(), xj.pack(), vi.pack(), vj.pack(), wi.pack(), wj.pack()},
+                                      P(dt), h, kMixed ? &ps : nullptr);
+  const BondStress<P> stress = bondStress(pr, load.normalForce, h);
+  L3 f, ti, tj;
+  f.unpack(load.forceJ), ti.unpack(load.torqueI), tj.unpack(load.torqueJ);
+  hs.unpack(h.shearForce), hb.unpack(h.bendingMoment), h.torsionMoment.store(ht);
+  alignas(16) B sigma[N], tau[N];
+  stress.normal.store(sigma), stress.shear.store(tau);
   std::uint64_t broke = 0;
   for (int l = 0; l < N && k0 + l < nb; ++l) {
     const std::size_t k = k0 + l;
@@ -87,19 +104,19 @@ std::uint64_t bondGroup(std::size_t k0, const ParticleArrays<T>& p, BondArrays<T
       force[k] = torqueI[k] = torqueJ[k] = zero3<T>();
       continue;
     }
-    b.shearForce[k] = vec3Cast<T>(cpu::lane(h.shearForce, l));
-    b.bendingMoment[k] = vec3Cast<T>(cpu::lane(h.bendingMoment, l));
-    b.torsionMoment[k] = T(h.torsionMoment[l]);
-    const std::uint8_t mode = bondBreakage(params[b.material[k]], BondStress<B>{stress.normal[l], stress.shear[l]});
+    b.shearForce[k] = vec3Cast<T>(hs.get(l));
+    b.bendingMoment[k] = vec3Cast<T>(hb.get(l));
+    b.torsionMoment[k] = T(ht[l]);
+    const std::uint8_t mode = bondBreakage(params[b.material[k]], BondStress<B>{sigma[l], tau[l]});
     if (mode != kBondIntact) {
       b.status[k] = mode | kJustBroke;
       force[k] = torqueI[k] = torqueJ[k] = zero3<T>();
       ++broke;
       continue;
     }
-    force[k] = vec3Cast<T>(cpu::lane(load.forceJ, l));
-    torqueI[k] = vec3Cast<T>(cpu::lane(load.torqueI, l));
-    torqueJ[k] = vec3Cast<T>(cpu::lane(load.torqueJ, l));
+    force[k] = vec3Cast<T>(f.get(l));
+    torqueI[k] = vec3Cast<T>(ti.get(l));
+    torqueJ[k] = vec3Cast<T>(tj.get(l));
   }
   return broke;
 }

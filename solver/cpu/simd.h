@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -35,6 +36,13 @@ struct Pack {
     p.v = x;
     return p;
   }
+  // N contiguous values (the lanes' staging arrays of the bond loop: one vector load, not N inserts).
+  static Pack load(const T* p) {
+    Pack r;
+    std::memcpy(&r.v, p, sizeof(V));
+    return r;
+  }
+  void store(T* p) const { std::memcpy(p, &v, sizeof(V)); }
   T operator[](int l) const { return v[l]; }
   void set(int l, T x) { v[l] = x; }
 
@@ -90,6 +98,16 @@ Pack<T, N> fabs(const Pack<T, N>& a) {
   bits &= std::numeric_limits<I>::max();  // clear the sign bit, as fabs
   return Pack<T, N>::of((V)bits);
 }
+
+// N vectors staged as three arrays of N lanes, and back.
+template <class T, int N>
+struct Lanes3 {
+  alignas(16) T x[N], y[N], z[N];
+  void set(int l, const Vec3<T>& a) { x[l] = a.x, y[l] = a.y, z[l] = a.z; }
+  Vec3<T> get(int l) const { return {x[l], y[l], z[l]}; }
+  Vec3<Pack<T, N>> pack() const { return {Pack<T, N>::load(x), Pack<T, N>::load(y), Pack<T, N>::load(z)}; }
+  void unpack(const Vec3<Pack<T, N>>& a) { a.x.store(x), a.y.store(y), a.z.store(z); }
+};
 
 // Lane l of a pack vector, and its assignment.
 template <class T, int N>

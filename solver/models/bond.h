@@ -149,13 +149,20 @@ struct MixedBond {
   float stretch;  // L - l_b, m
 };
 
+// L - l_b from the double difference d and the rest length widened to double (also on the CPU's
+// SIMD packs of doubles, which form several bonds' stretches at once).
+template <class D>
+PBPM_HD D mixedStretch(const Vec3<D>& d, const D& restLength) {
+  return norm(d) - restLength;
+}
+
 PBPM_HD MixedBond mixedBond(const Vec3<double>& xi, const Vec3<double>& xj, const Vec3<double>& vi,
                             const Vec3<double>& vj, const Vec3<double>& wi, const Vec3<double>& wj,
                             float restLength) {
   const Vec3<double> d = xj - xi;
   return {{Vec3<float>{0.0f, 0.0f, 0.0f}, vec3Cast<float>(d), vec3Cast<float>(vi), vec3Cast<float>(vj),
            vec3Cast<float>(wi), vec3Cast<float>(wj)},
-          float(norm(d) - double(restLength))};
+          float(mixedStretch(d, double(restLength)))};
 }
 
 // Elastic energy stored in the bond (J): normal spring from the total form, the incremental
