@@ -113,6 +113,10 @@ public:
   // The host changed the state (areas after a surface update, bondIntact after breakage, masses
   // on restart): upload what changed before the next step (a no-op on the CPU).
   virtual void stateChanged() = 0;
+  // The lean hand-over of a coupled run, each transport step: the host changed only the positions
+  // and bondIntact (the mechanics moved and broke): upload those two (CUDA: 4.3 MB instead of ~65 MB
+  // for 0.13 M particles / 1.3 M bonds). Whatever else the host edits goes through stateChanged().
+  virtual void inputsChanged() { stateChanged(); }
 };
 
 class TransportPass final : public TransportStepper {

@@ -187,6 +187,7 @@ public:
   double step(double dt) override;
   void syncToHost() override;
   void stateChanged() override;
+  void inputsChanged() override;
 
   std::uint64_t syncs() const { return syncs_; }
 
@@ -338,6 +339,15 @@ void CudaTransport::stateChanged() {
     uploadInputs();
 }
 
+void CudaTransport::inputsChanged() {
+  const TransportState& s = s_;
+  if (s.bondIntact.size() != s.bonds() || (mechanics_ && s.position.size() != s.size()))
+    throw std::runtime_error("CUDA transport: TransportState field of the wrong size");
+  if (mechanics_) position_.upload(s.position, stream_);
+  intact_.upload(s.bondIntact, stream_);
+  PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // pageable host memory
+}
+
 double CudaTransport::step(double dt) {
   const std::uint32_t n = static_cast<std::uint32_t>(s_.size()), m = static_cast<std::uint32_t>(s_.bonds());
   const unsigned particleBlocks = cuda::blocksFor(n, kThreads), bondBlocks = cuda::blocksFor(m, kThreads);
@@ -377,6 +387,7 @@ double CudaTransport::step(double dt) {
 }
 
 void CudaTransport::syncToHost() {
+  if (hostCurrent_) return;  // nothing ran on the device since the last upload or download
   TransportState& s = s_;
   temperature_[cur_].download(s.temperature, stream_);
   moisture_.download(s.moisture, stream_);

@@ -62,7 +62,7 @@ void CoupledTransport<T>::afterStep(Simulation<T>& sim) {
   const State<T>& m = sim.state();
   for (std::size_t k = 0; k < st_.size(); ++k) st_.position[k] = vec3Cast<double>(m.particles.position[k]);
   for (std::size_t b = 0; b < st_.bonds(); ++b) st_.bondIntact[b] = m.bonds.status[b] == kBondIntact;
-  pass_->stateChanged();
+  pass_->inputsChanged();  // only these two changed on the host (surface updates upload the rest)
   const double lastLimit = st_.lastLimit = pass_->step(dt_);
   if (lastLimit < dt_ * (1 - 1e-12) && !scene_.thermal.allowAboveLimit) {
     std::ostringstream o;
