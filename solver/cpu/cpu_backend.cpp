@@ -47,8 +47,8 @@ struct Sums {
 // last bond's); only intact bonds store their springs and loads. Returns the bonds that broke.
 template <class B, int N, class T>
 std::uint64_t bondGroup(std::size_t k0, const ParticleArrays<T>& p, BondArrays<T>& b,
-                        const std::vector<BondParams<B>>& params, B dt, std::vector<Vec3<T>>& force,
-                        std::vector<Vec3<T>>& torqueI, std::vector<Vec3<T>>& torqueJ) {
+                        const std::vector<BondParams<B>>& params, B dt, std::vector<Vec3<B>>& force,
+                        std::vector<Vec3<B>>& torqueI, std::vector<Vec3<B>>& torqueJ) {
   using P = cpu::Pack<B, N>;
   using L3 = cpu::Lanes3<B, N>;
   constexpr bool kMixed = !std::is_same_v<B, T>;
@@ -101,7 +101,7 @@ std::uint64_t bondGroup(std::size_t k0, const ParticleArrays<T>& p, BondArrays<T
   for (int l = 0; l < N && k0 + l < nb; ++l) {
     const std::size_t k = k0 + l;
     if (b.status[k] != kBondIntact) {
-      force[k] = torqueI[k] = torqueJ[k] = zero3<T>();
+      force[k] = torqueI[k] = torqueJ[k] = zero3<B>();
       continue;
     }
     b.shearForce[k] = vec3Cast<T>(hs.get(l));
@@ -110,13 +110,13 @@ std::uint64_t bondGroup(std::size_t k0, const ParticleArrays<T>& p, BondArrays<T
     const std::uint8_t mode = bondBreakage(params[b.material[k]], BondStress<B>{sigma[l], tau[l]});
     if (mode != kBondIntact) {
       b.status[k] = mode | kJustBroke;
-      force[k] = torqueI[k] = torqueJ[k] = zero3<T>();
+      force[k] = torqueI[k] = torqueJ[k] = zero3<B>();
       ++broke;
       continue;
     }
-    force[k] = vec3Cast<T>(f.get(l));
-    torqueI[k] = vec3Cast<T>(ti.get(l));
-    torqueJ[k] = vec3Cast<T>(tj.get(l));
+    force[k] = f.get(l);
+    torqueI[k] = ti.get(l);
+    torqueJ[k] = tj.get(l);
   }
   return broke;
 }
@@ -132,11 +132,19 @@ CpuBackend<T>::CpuBackend(State<T>& state, const ModelTables<T>& tables, const S
     : s_(state), tables_(tables), setup_(hostSetup(state, scene)) {
   const std::size_t n = s_.particles.size();
   const BondArrays<T>& b = s_.bonds;
-  bondForce_.resize(b.size());
-  bondTorqueI_.resize(b.size());
-  bondTorqueJ_.resize(b.size());
-  leaving_.assign(n, 0);
   mixed_ = std::is_same_v<T, double> && scene.mixedPrecision;
+  // The bond loads in the law's type (the gather adds them in T): float records under mixed
+  // precision, as the CUDA backend's (half the bytes to write and read back).
+  if (mixed_) {
+    bondForceF_.resize(b.size());
+    bondTorqueIF_.resize(b.size());
+    bondTorqueJF_.resize(b.size());
+  } else {
+    bondForce_.resize(b.size());
+    bondTorqueI_.resize(b.size());
+    bondTorqueJ_.resize(b.size());
+  }
+  leaving_.assign(n, 0);
   if (mixed_)
     for (const BondMaterial& m : scene.bondMaterials) bondFloat_.push_back(makeBondParams<float>(m));
 }
@@ -272,7 +280,10 @@ void CpuBackend<T>::bondLoads(T dt, StepStats& out) {
     const auto grouped = [&]<class B>(const std::vector<BondParams<B>>& params, B dtB) {
       constexpr int N = kBondLanes<B>;
       return deterministicSum<std::uint64_t>((b.size() + N - 1) / N, [&](std::size_t grp, std::uint64_t& count) {
-        count += bondGroup<B, N>(grp * N, p, b, params, dtB, bondForce_, bondTorqueI_, bondTorqueJ_);
+        if constexpr (std::is_same_v<B, T>)
+          count += bondGroup<B, N>(grp * N, p, b, params, dtB, bondForce_, bondTorqueI_, bondTorqueJ_);
+        else
+          count += bondGroup<B, N>(grp * N, p, b, params, dtB, bondForceF_, bondTorqueIF_, bondTorqueJF_);
       });
     };
     if constexpr (std::is_same_v<T, double>)
@@ -316,16 +327,21 @@ void CpuBackend<T>::gather(T dt, bool kick, StepStats& out) {
   const Sums sums = deterministicSum<Sums>(p.size(), [&](std::size_t k, Sums& acc) {
     if (!(p.flags[k] & kParticleActive)) return;
     Vec3<T> f = zero3<T>(), t = zero3<T>();
-    for (std::uint32_t e = setup_.bonds.start[k]; e < setup_.bonds.start[k + 1]; ++e) {
-      const std::uint32_t bond = setup_.bonds.entry[e] >> 1;
-      if (setup_.bonds.entry[e] & 1u) {
-        f += bondForce_[bond];
-        t += bondTorqueJ_[bond];
-      } else {
-        f -= bondForce_[bond];
-        t += bondTorqueI_[bond];
+    // The bond loads in CSR order, each widened to T (the law's float loads under mixed precision).
+    const auto addBonds = [&](const auto& force, const auto& torqueI, const auto& torqueJ) {
+      for (std::uint32_t e = setup_.bonds.start[k]; e < setup_.bonds.start[k + 1]; ++e) {
+        const std::uint32_t bond = setup_.bonds.entry[e] >> 1;
+        if (setup_.bonds.entry[e] & 1u) {
+          f += vec3Cast<T>(force[bond]);
+          t += vec3Cast<T>(torqueJ[bond]);
+        } else {
+          f -= vec3Cast<T>(force[bond]);
+          t += vec3Cast<T>(torqueI[bond]);
+        }
       }
-    }
+    };
+    if (mixed_) addBonds(bondForceF_, bondTorqueIF_, bondTorqueJF_);
+    else addBonds(bondForce_, bondTorqueI_, bondTorqueJ_);
     if (pairs) {
       for (std::uint32_t q = owned[k]; q < owned[k + 1]; ++q) {
         f -= pairForce_[q];

@@ -55,6 +55,7 @@ private:
   // holding float values (exact), so checkpoints and the CUDA backend's float copies agree.
   bool mixed_ = false;
   std::vector<BondParams<float>> bondFloat_;
+  std::vector<Vec3<float>> bondForceF_, bondTorqueIF_, bondTorqueJF_;  // mixed: the loads as the law gave them
 
   NeighbourList<T> nl_;
   ContactHistory<T> previous_;
