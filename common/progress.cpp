@@ -1,5 +1,6 @@
 #include "common/progress.h"
 
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 
@@ -23,6 +24,7 @@ void Progress::stage(const std::string& name, std::uint64_t total) {
   stage_ = name;
   total_ = total;
   done_ = 0;
+  floor_ = 0.0;
   t0_ = std::chrono::steady_clock::now();
   lastPrintNs_ = nowNs();
 }
@@ -46,11 +48,16 @@ void Progress::print(bool final) {
     std::fprintf(stderr, "\r[%s] %-28s done in %.2f s%20s\n", task_.c_str(), stage_.c_str(), el, "");
     return;
   }
-  double f = total_ ? double(done_.load()) / double(total_) : 0.0;
+  const double f = fraction();
   double eta = f > 1e-9 ? el * (1.0 - f) / f : 0.0;
   std::fprintf(stderr, "\r[%s] %-28s %5.1f %%  elapsed %6.1f s  ETA %6.1f s", task_.c_str(),
                stage_.c_str(), 100.0 * f, el, eta);
   std::fflush(stderr);
+}
+
+double Progress::fraction() const {
+  const double units = total_ ? double(done_.load()) / double(total_) : 0.0;
+  return std::min(1.0, std::max(units, floor_.load(std::memory_order_relaxed)));
 }
 
 bool Progress::cancelled() { return gCancelled.load(std::memory_order_relaxed); }

@@ -23,6 +23,12 @@ public:
   void advance(std::uint64_t n = 1);
   // Ends the current stage and prints its wall time.
   void done();
+  // A lower bound of the fraction done that the caller knows better than the units (a run that
+  // stops at a conversion criterion long before its end time): the printed fraction and ETA use
+  // the larger of the two. Reset by stage().
+  void setFractionFloor(double f) { floor_.store(f, std::memory_order_relaxed); }
+  // The fraction done as printed (tests).
+  double fraction() const;
 
   // True once SIGINT/SIGTERM has been received (see installSignalHandlers()).
   static bool cancelled();
@@ -38,6 +44,7 @@ private:
   std::uint64_t total_{0};
   std::chrono::steady_clock::time_point t0_;
   std::atomic<std::int64_t> lastPrintNs_{0};
+  std::atomic<double> floor_{0.0};
 };
 
 }  // namespace pbpm

@@ -46,6 +46,7 @@ endif()
 pbpm_test(test_structure_io structure DEPS pbpm_structure_io)
 pbpm_test(test_conductivity structure DEPS pbpm_structure_io)
 pbpm_test(test_sha256 common DEPS pelletbpm_common)
+pbpm_test(test_progress common DEPS pelletbpm_common)
 # Structure generator (ct2bpm build): one test per step of Sect. 2.2.2, label structure.
 if(TARGET pbpm_structure_gen)
   foreach(t test_hull test_packing test_carving test_bonding test_trimming test_normalize

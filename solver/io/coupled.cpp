@@ -136,6 +136,7 @@ template <class T>
 bool CoupledTransport<T>::conversionDone(double fraction) {
   pass_->syncToHost();
   const TransportTotals t = transportTotals(st_);
+  if (t.biomass0 > 0) biomassFraction_ = t.biomass / t.biomass0;
   const bool drying = scene_.thermal.chemistry && scene_.thermal.laws.drying.enabled;
   return (t.moisture <= 0 || !drying) && t.biomass < fraction * t.biomass0;
 }

@@ -35,6 +35,9 @@ public:
   std::vector<FieldRef> snapshotFields();  // TransportSnapshotFields + char_onset_time
   const TransportState* state();  // synced, for the checkpoint
   bool conversionDone(double fraction);  // biomass below fraction of the initial, no moisture left
+  // Biomass left / initial at the last conversionDone() (1 before the first): the progress of a
+  // run that stops at the conversion criterion.
+  double biomassFraction() const { return biomassFraction_; }
 
   double dt() const { return dt_; }
   double limit() const { return limit_.dt; }
@@ -52,6 +55,7 @@ private:
   TransportLimit limit_;
   double dt_ = 0;
   std::uint64_t substeps_ = 1;
+  double biomassFraction_ = 1.0;
   std::unique_ptr<TransportStepper> pass_;
   std::unique_ptr<ExternalAreaProvider> areas_;
   std::vector<double> restLength0_;

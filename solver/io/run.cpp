@@ -363,6 +363,10 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
       std::fprintf(stderr, "\nbpm-run: warning: %s\n", added.c_str());
     }
     reason = Progress::cancelled() ? "interrupted" : stopReason(cfg, sim, ct);
+    // A run that stops at the conversion criterion: its progress is the biomass converted so far
+    // towards the criterion (else the ETA would count to the end time, e.g. 1000 s for ~20 s runs).
+    if (ct && cfg.stop.biomassFractionBelow > 0 && cfg.stop.biomassFractionBelow < 1)
+      progress.setFractionFloor((1.0 - ct->biomassFraction()) / (1.0 - cfg.stop.biomassFractionBelow));
     const std::uint64_t step = sim.stepCount();
     const double t = sim.time();
     if (!reason.empty() || due(out.historyEverySteps, out.historyEveryTime, step, t, tPrev))
