@@ -22,7 +22,7 @@ std::vector<double> particleContactForces(const State<T>& s, const ModelTables<T
   const ParticleArrays<T>& p = s.particles;
   const std::size_t n = p.size();
   std::vector<double> f(n, 0.0);
-  // The intact bonds' partners of each particle, by the lower index (CSR, sorted per particle): the
+  // The intact bonds' partners of each particle, by the lower index (CSR, in bond order): the
   // contact pairs (i < j) look theirs up in a segment of a few entries (a hash set of the 1.3 M
   // bonds cost ~0.2 s per history row of the paper-sized pellet; bench/NOTES.md, session 13).
   std::vector<std::uint32_t> start(n + 1, 0), partner;

@@ -186,9 +186,10 @@ struct Scene {
   BlowupSettings blowup;
   ThermalSettings thermal;
   // Mixed precision (bpm-run --precision mixed; State<double> only): particle positions,
-  // velocities, forces and their integration stay double; every bond's state (radius, rest length,
-  // springs), its law and its loads are float (models/bond.h, mixedBondEnds). Set by the program,
-  // not by the scene file: like --precision it is a choice of the run.
+  // velocities, forces and their integration stay double; every bond's law and loads are float, on
+  // its radius and rest length rounded to float and springs that hold float values (State keeps
+  // them in its double arrays; the CUDA backend in float arrays): models/bond.h, mixedBond. Set by
+  // the program, not by the scene file: like --precision it is a choice of the run.
   bool mixedPrecision = false;
 };
 

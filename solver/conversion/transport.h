@@ -110,8 +110,8 @@ public:
   virtual double step(double dt) = 0;
   // Make the host TransportState current (a no-op on the CPU).
   virtual void syncToHost() = 0;
-  // The host changed the state (areas after a surface update, bondIntact after breakage, masses
-  // on restart): upload what changed before the next step (a no-op on the CPU).
+  // The host changed the state (areas after a surface update, masses on restart): upload what
+  // changed before the next step (a no-op on the CPU). Positions and bondIntact alone: inputsChanged().
   virtual void stateChanged() = 0;
   // The lean hand-over of a coupled run, each transport step: the host changed only the positions
   // and bondIntact (the mechanics moved and broke): upload those two (CUDA: 4.3 MB instead of ~65 MB

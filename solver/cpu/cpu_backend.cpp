@@ -52,9 +52,10 @@ std::uint64_t bondGroup(std::size_t k0, const ParticleArrays<T>& p, BondArrays<T
   using P = cpu::Pack<B, N>;
   using L3 = cpu::Lanes3<B, N>;
   constexpr bool kMixed = !std::is_same_v<B, T>;
+  static_assert(!kMixed || N % 2 == 0, "mixed precision forms the stretches on pairs of double lanes");
   const std::size_t nb = b.size();
   L3 xi, xj, vi, vj, wi, wj, hs, hb;
-  alignas(16) B radius[N], rest[N], stretch[N], ht[N], e[N], g[N], sn[N], st[N];
+  alignas(16) B radius[N], rest[N], stretch[N] = {}, ht[N], e[N], g[N], sn[N], st[N];
   cpu::Lanes3<double, N> dd;  // mixed: the ends' difference in double
   alignas(16) double restD[N];
   for (int l = 0; l < N; ++l) {

@@ -51,7 +51,7 @@ private:
   HostSetup<T> setup_;  // dt, gravity, domain, skin, walls, particle -> bond CSR (backend_setup.h)
   std::vector<Vec3<T>> bondForce_, bondTorqueI_, bondTorqueJ_;
   // Mixed precision (Scene::mixedPrecision, T = double): the bond law in float on the ends' double
-  // difference (mixedBondEnds), with these parameters; the springs stay in State's double arrays,
+  // difference (mixedBond), with these parameters; the springs stay in State's double arrays,
   // holding float values (exact), so checkpoints and the CUDA backend's float copies agree.
   bool mixed_ = false;
   std::vector<BondParams<float>> bondFloat_;

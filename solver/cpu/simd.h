@@ -30,7 +30,9 @@ struct Pack {
   V v;
 
   Pack() = default;
-  explicit Pack(double s) : v(V{} + T(s)) {}  // T(s) per lane: the scalar law's conversion
+  explicit Pack(double s) {  // T(s) in every lane, as the scalar law converts (a -0 stays -0)
+    for (int l = 0; l < N; ++l) v[l] = T(s);
+  }
   static Pack of(V x) {
     Pack p;
     p.v = x;

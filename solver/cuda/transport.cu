@@ -349,6 +349,7 @@ void CudaTransport::inputsChanged() {
 }
 
 double CudaTransport::step(double dt) {
+  hostCurrent_ = false;  // from the first launch on (a failed launch must not leave the host "current")
   const std::uint32_t n = static_cast<std::uint32_t>(s_.size()), m = static_cast<std::uint32_t>(s_.bonds());
   const unsigned particleBlocks = cuda::blocksFor(n, kThreads), bondBlocks = cuda::blocksFor(m, kThreads);
   const ParticleView p = particles();
@@ -380,7 +381,6 @@ double CudaTransport::step(double dt) {
   PBPM_CUDA_CHECK(cudaMemcpyAsync(hostLimit_, limit_.data(), sizeof(double), cudaMemcpyDeviceToHost, stream_));
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));
   ++syncs_;
-  hostCurrent_ = false;
   s_.time += dt;
   ++s_.step;
   return *hostLimit_;

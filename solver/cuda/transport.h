@@ -13,7 +13,9 @@
 // whole host state: download, edit anything, stateChanged(). stateChanged() after a step without a
 // download uploads only the fields no step writes (positions when scene.thermal.mechanics is on,
 // bondIntact, area0 and the other t = 0 references), since the host's copies of the others are
-// stale: a coupled driver passes new positions and broken bonds that way every transport step.
+// stale. inputsChanged() uploads the positions and bondIntact only: what the coupled driver
+// (solver/io/coupled.cpp) passes every transport step; syncToHost() does nothing while the host
+// copy is current (no step since the last upload or download).
 // state.time and state.step are kept on the host every step.
 #include <memory>
 

@@ -143,7 +143,9 @@ PBPM_HD BondLoad<T> bondUpdate(const BondParams<T>& p, T radius, T restLength, c
 // bondUpdate uses the ends only through x_j - x_i, which is then exactly the rounded difference.
 // The normal spring's stretch L - l_b is formed in double too: L in float resolves ~1e-11 m at a
 // bond length of 0.15 mm, ~1 % of a 1.5 nm vibration, and an undamped lattice then drifts by 1e-2
-// of its energy in 1e5 steps (measured; 1e-6 with the double stretch, as in double).
+// of its energy in 1e5 steps (measured; 1e-6 with the double stretch, as in double). The rest
+// length itself is a float: a constant offset of up to half its ulp (~1.4e-11 m at 0.28 mm), which
+// preloads a bond created force-free slightly but, being constant, does not drift the energy.
 struct MixedBond {
   BondEnds<float> ends;
   float stretch;  // L - l_b, m

@@ -303,5 +303,43 @@ TEST(CudaTransport, PositionsAndHostEditsMatchCpuBitForBit) {
   EXPECT_EQ(cudaTransportSyncs(*t.gpu), 300u);
 }
 
+// The coupled driver's hand-over as solver/io/coupled.cpp does it since session 13, every transport
+// step: the host moves the positions and breaks bonds, inputsChanged() uploads those two only, one
+// step, then syncToHost() (the shrinkage and the char onset read the host copy) and a second
+// syncToHost() that must download nothing new (the stop criterion and the history rows call it
+// again); every 4th round a surface update (download, edit areas, stateChanged()).
+TEST(CudaTransport, CoupledHandOverWithInputsChangedMatchesCpuBitForBit) {
+  SKIP_WITHOUT_GPU();
+  Twin t({true, false, true, 4});
+  std::mt19937_64 rng(78);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double jiggle = 0.01 * 2.2 * 130e-6;
+  for (int round = 1; round <= 40; ++round) {
+    for (std::size_t k = 0; k < t.cpuState.size(); ++k) {
+      const Vec3d d{jiggle * u(rng), jiggle * u(rng), jiggle * u(rng)};
+      t.cpuState.position[k] += d;
+      t.gpuState.position[k] += d;
+    }
+    for (std::size_t b = 0; b < t.cpuState.bonds(); ++b)
+      if (u(rng) > 0.99) t.cpuState.bondIntact[b] = t.gpuState.bondIntact[b] = 0;
+    t.cpu->inputsChanged();
+    t.gpu->inputsChanged();
+    t.steps(1);
+    t.gpu->syncToHost();
+    t.gpu->syncToHost();
+    if (round % 4 == 0) {
+      for (std::size_t k = 0; k < t.cpuState.size(); ++k)
+        if (t.cpuState.externalArea[k] > 0 && u(rng) > 0.6) {
+          const double f = 1.0 + 0.2 * u(rng);
+          t.cpuState.area0[k] *= f, t.gpuState.area0[k] *= f;
+          t.cpuState.externalArea[k] *= f, t.gpuState.externalArea[k] *= f;
+        }
+      t.cpu->stateChanged();
+      t.gpu->stateChanged();
+    }
+    t.check("coupled hand-over");
+  }
+}
+
 }  // namespace
 }  // namespace pbpm
