@@ -30,9 +30,9 @@ struct Pack {
   V v;
 
   Pack() = default;
-  explicit Pack(double s) {  // T(s) in every lane, as the scalar law converts (a -0 stays -0)
-    for (int l = 0; l < N; ++l) v[l] = T(s);
-  }
+  // T(s) in every lane, as the scalar law converts: x - 0 is x for every x, -0 included (x + 0
+  // would turn -0 into +0).
+  explicit Pack(double s) : v(T(s) - V{}) {}
   static Pack of(V x) {
     Pack p;
     p.v = x;

@@ -95,6 +95,8 @@ TEST(Simd, FabsAndSqrtAreTheScalarOnes) {
     EXPECT_TRUE(same(f[l], std::fabs(v[l])));
     EXPECT_TRUE(same(s[l], std::sqrt(std::fabs(v[l]))));
   }
+  const cpu::Pack<double, 2> negZero(-0.0);  // a constant converts lane by lane as the scalar does
+  EXPECT_TRUE(std::signbit(negZero[0]) && std::signbit(negZero[1]));
 }
 
 }  // namespace
