@@ -113,23 +113,29 @@ void NeighbourList<T>::build(std::size_t n, const Vec3<T>* x, const T* radius, c
       if (flags[p] & kParticleActive) sorted_[fill[cellOf_[p]]++] = static_cast<std::uint32_t>(p);
   }
 
-  // Pass 1: each particle's own pairs (q > p) counted; pass 2: filled and sorted by q. Only the
-  // own side is searched (each pair's distance is tested once per pass); the incoming side is the
+  // Each particle's own pairs (q > p), found once into its block's buffer (fixed blocks of kGrain
+  // particles) and sorted by q, then copied to their place: the same list as counting first and
+  // searching again, with each pair's distance tested once (the search was ~26 % of a granular
+  // step; bench/NOTES.md, session 13). Only the own side is searched; the incoming side is the
   // transpose of the owned pairs, filled in pair order, which is the order of the partner index.
+  const std::size_t blocks = (n + kGrain - 1) / kGrain;
+  blockPairs_.resize(blocks);
   ownCount_.assign(n, 0);
-  parallelOver(n, [&](std::size_t p) {
-    if (!(flags[p] & kParticleActive)) return;
-    std::uint32_t own = 0;
-    forEachCandidate(p, x, [&](std::uint32_t) { ++own; });
-    ownCount_[p] = own;
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+    std::vector<ParticlePair>& out = blockPairs_[b];
+    out.clear();
+    for (std::size_t p = b * kGrain; p < std::min(n, (b + 1) * kGrain); ++p) {
+      if (!(flags[p] & kParticleActive)) continue;
+      const std::size_t first = out.size();
+      forEachCandidate(p, x, [&](std::uint32_t q) { out.push_back({static_cast<std::uint32_t>(p), q}); });
+      std::sort(out.begin() + first, out.end());
+      ownCount_[p] = static_cast<std::uint32_t>(out.size() - first);
+    }
   });
   exclusiveScan(ownCount_, ownedStart_);
   pairs_.resize(ownedStart_[n]);
-  parallelOver(n, [&](std::size_t p) {
-    if (!(flags[p] & kParticleActive)) return;
-    std::uint32_t o = ownedStart_[p];
-    forEachCandidate(p, x, [&](std::uint32_t q) { pairs_[o++] = {static_cast<std::uint32_t>(p), q}; });
-    std::sort(pairs_.begin() + ownedStart_[p], pairs_.begin() + ownedStart_[p + 1]);
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t b) {
+    std::copy(blockPairs_[b].begin(), blockPairs_[b].end(), pairs_.begin() + ownedStart_[b * kGrain]);
   });
   inCount_.assign(n, 0);
   for (const ParticlePair& pr : pairs_) ++inCount_[pr.j];

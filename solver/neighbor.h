@@ -63,6 +63,7 @@ private:
   std::vector<std::uint32_t> cellOf_, cellStart_, sorted_;
   std::vector<std::uint32_t> ownCount_, inCount_;
   std::vector<ParticlePair> pairs_;
+  std::vector<std::vector<ParticlePair>> blockPairs_;  // per block of particles, while building
   std::vector<std::uint32_t> ownedStart_, incomingStart_, incoming_;
   std::vector<Vec3<T>> xBuild_;
   std::vector<T> rBuild_;
