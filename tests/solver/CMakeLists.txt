@@ -9,7 +9,7 @@ function(pbpm_solver_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS solver DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(t test_models test_contact test_bond_modes test_lattice test_neighbor test_hard_cases test_simd)
+foreach(t test_models test_contact test_bond_modes test_lattice test_neighbor test_hard_cases test_run_events test_simd)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
     pbpm_solver_test(${t})
   endif()

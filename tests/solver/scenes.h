@@ -6,6 +6,7 @@
 
 #include "solver/scene.h"
 #include "solver/scene_builder.h"
+#include "solver/simulation.h"
 
 namespace pbpm::test {
 
@@ -42,6 +43,12 @@ inline void randomize(Scene& s, double v, double w, unsigned seed) {
     p.velocity = {v * u(rng), v * u(rng), v * u(rng)};
     p.angularVelocity = {w * u(rng), w * u(rng), w * u(rng)};
   }
+}
+
+// The scene's critical step estimate (its dt may be anything: the check is off for the estimate).
+inline double criticalOf(Scene s) {
+  s.timestep.allowAboveCritical = true;
+  return Simulation<double>(s).timestepEstimate().critical;
 }
 
 }  // namespace pbpm::test
