@@ -281,6 +281,21 @@ std::unique_ptr<Backend<T>> cudaFactory(State<T>& state, const ModelTables<T>&, 
 
 using test::sameBytes;
 
+// Every array of the particles and the bonds' springs and status, and the wall histories, bit for bit.
+template <class T>
+void expectSameArrays(const State<T>& x, const State<T>& y) {
+  EXPECT_TRUE(sameBytes(x.particles.position, y.particles.position));
+  EXPECT_TRUE(sameBytes(x.particles.velocity, y.particles.velocity));
+  EXPECT_TRUE(sameBytes(x.particles.angularVelocity, y.particles.angularVelocity));
+  EXPECT_TRUE(sameBytes(x.particles.force, y.particles.force));
+  EXPECT_TRUE(sameBytes(x.particles.torque, y.particles.torque));
+  EXPECT_TRUE(sameBytes(x.bonds.shearForce, y.bonds.shearForce));
+  EXPECT_TRUE(sameBytes(x.bonds.bendingMoment, y.bonds.bendingMoment));
+  EXPECT_TRUE(sameBytes(x.bonds.torsionMoment, y.bonds.torsionMoment));
+  EXPECT_TRUE(sameBytes(x.bonds.status, y.bonds.status));
+  EXPECT_TRUE(sameBytes(x.wallShear, y.wallShear));
+}
+
 template <class T>
 void expectRestartIsBitwise(BackendFactory<T> factory, bool mixed = false) {
   Scene s = randomScene(6, 5, 4, 17, 8.0);
@@ -311,16 +326,7 @@ void expectRestartIsBitwise(BackendFactory<T> factory, bool mixed = false) {
   const State<T>& x = a.state();
   const State<T>& y = c.state();
   EXPECT_EQ(x.step, y.step);
-  EXPECT_TRUE(sameBytes(x.particles.position, y.particles.position));
-  EXPECT_TRUE(sameBytes(x.particles.velocity, y.particles.velocity));
-  EXPECT_TRUE(sameBytes(x.particles.angularVelocity, y.particles.angularVelocity));
-  EXPECT_TRUE(sameBytes(x.particles.force, y.particles.force));
-  EXPECT_TRUE(sameBytes(x.particles.torque, y.particles.torque));
-  EXPECT_TRUE(sameBytes(x.bonds.shearForce, y.bonds.shearForce));
-  EXPECT_TRUE(sameBytes(x.bonds.bendingMoment, y.bonds.bendingMoment));
-  EXPECT_TRUE(sameBytes(x.bonds.torsionMoment, y.bonds.torsionMoment));
-  EXPECT_TRUE(sameBytes(x.bonds.status, y.bonds.status));
-  EXPECT_TRUE(sameBytes(x.wallShear, y.wallShear));
+  expectSameArrays(x, y);
   ASSERT_EQ(a.breakEvents().size(), c.breakEvents().size());
   for (std::size_t e = 0; e < a.breakEvents().size(); ++e) {
     EXPECT_EQ(a.breakEvents()[e].step, c.breakEvents()[e].step);
@@ -376,14 +382,7 @@ TEST(CudaBackend, MixedBackendIsTheCpuMixedBitForBit) {
   std::printf("mixed, 200 steps: %d rebuilds, max |dx|/R = %.3g\n", rebuilds,
               maxDiff(g.particles.position, c.particles.position) / test::kRadius);
   EXPECT_GT(rebuilds, 0);
-  EXPECT_TRUE(sameBytes(g.particles.position, c.particles.position));
-  EXPECT_TRUE(sameBytes(g.particles.velocity, c.particles.velocity));
-  EXPECT_TRUE(sameBytes(g.particles.angularVelocity, c.particles.angularVelocity));
-  EXPECT_TRUE(sameBytes(g.particles.force, c.particles.force));
-  EXPECT_TRUE(sameBytes(g.particles.torque, c.particles.torque));
-  EXPECT_TRUE(sameBytes(g.bonds.shearForce, c.bonds.shearForce));
-  EXPECT_TRUE(sameBytes(g.bonds.bendingMoment, c.bonds.bendingMoment));
-  EXPECT_TRUE(sameBytes(g.bonds.torsionMoment, c.bonds.torsionMoment));
+  expectSameArrays(g, c);
   EXPECT_TRUE(sameBytes(g.contacts.shear, c.contacts.shear));
   const Energies ec = p.cpu->energies(), eg = p.gpu->energies();
   expectNearRel(eg.bond, ec.bond, 1e-12, "bond energy");

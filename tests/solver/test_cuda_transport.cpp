@@ -197,6 +197,29 @@ struct Twin {
       }
     }
   }
+  // What the mechanics hands over: every position moved by up to 1 % of the spacing per axis and
+  // the bonds broken where a draw exceeds breakAbove, in both copies alike.
+  void moveAndBreak(std::mt19937_64& rng, double breakAbove) {
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const double jiggle = 0.01 * 2.2 * 130e-6;
+    for (std::size_t k = 0; k < cpuState.size(); ++k) {
+      const Vec3d d{jiggle * u(rng), jiggle * u(rng), jiggle * u(rng)};
+      cpuState.position[k] += d;
+      gpuState.position[k] += d;
+    }
+    for (std::size_t b = 0; b < cpuState.bonds(); ++b)
+      if (u(rng) > breakAbove) cpuState.bondIntact[b] = gpuState.bondIntact[b] = 0;
+  }
+  // A surface update's edit (after a download): some external areas and their references rescaled.
+  void rescaleAreas(std::mt19937_64& rng) {
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (std::size_t k = 0; k < cpuState.size(); ++k)
+      if (cpuState.externalArea[k] > 0 && u(rng) > 0.6) {
+        const double f = 1.0 + 0.2 * u(rng);
+        cpuState.area0[k] *= f, gpuState.area0[k] *= f;
+        cpuState.externalArea[k] *= f, gpuState.externalArea[k] *= f;
+      }
+  }
   void check(const std::string& tag) {
     gpu->syncToHost();
     std::printf("transport %s: step %llu, t = %.4g s (dt %.4g s): limits differing so far %zu (max rel %.3g)\n",
@@ -267,34 +290,21 @@ TEST(CudaTransport, BalancesAreDeterministic) {
 }
 
 // Mechanics on: the bond distance comes from the positions. Every 30 steps the host moves the
-// positions and breaks bonds WITHOUT a download (what the coupled driver, solver/io/coupled.cpp,
-// does every transport step: stateChanged() then uploads only the host-written fields), and every
+// positions and breaks bonds WITHOUT a download (stateChanged() then uploads only the fields no
+// step writes; the coupled driver's own hand-over, inputsChanged(), is the next test), and every
 // 90 steps it downloads, rescales some external areas and uploads (a surface update).
 TEST(CudaTransport, PositionsAndHostEditsMatchCpuBitForBit) {
   SKIP_WITHOUT_GPU();
   Twin t({true, false, true, 4});
   std::mt19937_64 rng(77);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const double jiggle = 0.01 * 2.2 * 130e-6;
   for (int round = 1; round <= 10; ++round) {
     t.steps(30);
-    for (std::size_t k = 0; k < t.cpuState.size(); ++k) {
-      const Vec3d d{jiggle * u(rng), jiggle * u(rng), jiggle * u(rng)};
-      t.cpuState.position[k] += d;
-      t.gpuState.position[k] += d;
-    }
-    for (std::size_t b = 0; b < t.cpuState.bonds(); ++b)
-      if (u(rng) > 0.98) t.cpuState.bondIntact[b] = t.gpuState.bondIntact[b] = 0;
+    t.moveAndBreak(rng, 0.98);
     t.cpu->stateChanged();
     t.gpu->stateChanged();  // stale host copies of the stepped fields: not uploaded
     if (round % 3 == 0) {
       t.gpu->syncToHost();  // before editing stepped fields
-      for (std::size_t k = 0; k < t.cpuState.size(); ++k)
-        if (t.cpuState.externalArea[k] > 0 && u(rng) > 0.6) {
-          const double f = 1.0 + 0.2 * u(rng);
-          t.cpuState.area0[k] *= f, t.gpuState.area0[k] *= f;
-          t.cpuState.externalArea[k] *= f, t.gpuState.externalArea[k] *= f;
-        }
+      t.rescaleAreas(rng);
       t.cpu->stateChanged();
       t.gpu->stateChanged();  // everything
     }
@@ -312,28 +322,15 @@ TEST(CudaTransport, CoupledHandOverWithInputsChangedMatchesCpuBitForBit) {
   SKIP_WITHOUT_GPU();
   Twin t({true, false, true, 4});
   std::mt19937_64 rng(78);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  const double jiggle = 0.01 * 2.2 * 130e-6;
   for (int round = 1; round <= 40; ++round) {
-    for (std::size_t k = 0; k < t.cpuState.size(); ++k) {
-      const Vec3d d{jiggle * u(rng), jiggle * u(rng), jiggle * u(rng)};
-      t.cpuState.position[k] += d;
-      t.gpuState.position[k] += d;
-    }
-    for (std::size_t b = 0; b < t.cpuState.bonds(); ++b)
-      if (u(rng) > 0.99) t.cpuState.bondIntact[b] = t.gpuState.bondIntact[b] = 0;
+    t.moveAndBreak(rng, 0.99);
     t.cpu->inputsChanged();
     t.gpu->inputsChanged();
     t.steps(1);
     t.gpu->syncToHost();
     t.gpu->syncToHost();
     if (round % 4 == 0) {
-      for (std::size_t k = 0; k < t.cpuState.size(); ++k)
-        if (t.cpuState.externalArea[k] > 0 && u(rng) > 0.6) {
-          const double f = 1.0 + 0.2 * u(rng);
-          t.cpuState.area0[k] *= f, t.gpuState.area0[k] *= f;
-          t.cpuState.externalArea[k] *= f, t.gpuState.externalArea[k] *= f;
-        }
+      t.rescaleAreas(rng);
       t.cpu->stateChanged();
       t.gpu->stateChanged();
     }
