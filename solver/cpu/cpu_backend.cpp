@@ -9,13 +9,6 @@
 #include "solver/models/breakage.h"
 #include "solver/models/integrate.h"
 
-#ifndef PBPM_LANES_F
-#define PBPM_LANES_F 4
-#endif
-#ifndef PBPM_LANES_D
-#define PBPM_LANES_D 2
-#endif
-
 namespace pbpm {
 
 namespace {
@@ -122,9 +115,10 @@ std::uint64_t bondGroup(std::size_t k0, const ParticleArrays<T>& p, BondArrays<T
   return broke;
 }
 
-// Lanes per group: one SSE register of the law's type (tuned in bench/NOTES.md, session 13).
+// Lanes per group: one SSE register of the law's type (two registers measured slower: bench/NOTES.md,
+// session 13).
 template <class B>
-inline constexpr int kBondLanes = sizeof(B) == 4 ? PBPM_LANES_F : PBPM_LANES_D;
+inline constexpr int kBondLanes = sizeof(B) == 4 ? 4 : 2;
 
 }  // namespace
 
@@ -140,14 +134,13 @@ CpuBackend<T>::CpuBackend(State<T>& state, const ModelTables<T>& tables, const S
     bondForceF_.resize(b.size());
     bondTorqueIF_.resize(b.size());
     bondTorqueJF_.resize(b.size());
+    for (const BondMaterial& m : scene.bondMaterials) bondFloat_.push_back(makeBondParams<float>(m));
   } else {
     bondForce_.resize(b.size());
     bondTorqueI_.resize(b.size());
     bondTorqueJ_.resize(b.size());
   }
   leaving_.assign(n, 0);
-  if (mixed_)
-    for (const BondMaterial& m : scene.bondMaterials) bondFloat_.push_back(makeBondParams<float>(m));
 }
 
 template <class T>
@@ -425,7 +418,7 @@ Energies CpuBackend<T>::energies() {
                                  float(b.torsionMoment[k])};
       const float rest = float(b.restLength[k]);
       e.bond += double(bondElasticEnergyOfStretch(bondFloat_[b.material[k]], float(b.radius[k]), rest,
-                                                  float(double(norm(d)) - double(rest)), h));
+                                                  float(mixedStretch(vec3Cast<double>(d), double(rest))), h));
       return;
     }
     e.bond += double(bondElasticEnergy(tables_.bond[b.material[k]], b.radius[k], b.restLength[k], norm(d), b.history(k)));

@@ -111,16 +111,4 @@ struct Lanes3 {
   void unpack(const Vec3<Pack<T, N>>& a) { a.x.store(x), a.y.store(y), a.z.store(z); }
 };
 
-// Lane l of a pack vector, and its assignment.
-template <class T, int N>
-Vec3<T> lane(const Vec3<Pack<T, N>>& a, int l) {
-  return {a.x[l], a.y[l], a.z[l]};
-}
-template <class T, int N>
-void setLane(Vec3<Pack<T, N>>& a, int l, const Vec3<T>& x) {
-  a.x.set(l, x.x);
-  a.y.set(l, x.y);
-  a.z.set(l, x.z);
-}
-
 }  // namespace pbpm::cpu

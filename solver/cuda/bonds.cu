@@ -94,7 +94,7 @@ __global__ void bondEnergyKernel(ParticleView<T> p, BondView<B> b, const BondPar
     out[k] = double(bondElasticEnergy(par, b.radius[k], b.restLength[k], length, h));
   } else {  // the law's own stretch (CpuBackend::energies)
     const B rest = b.restLength[k];
-    const B stretch = B(double(norm(p.x[q.j] - p.x[q.i])) - double(rest));
+    const B stretch = B(mixedStretch(p.x[q.j] - p.x[q.i], double(rest)));
     out[k] = double(bondElasticEnergyOfStretch(par, b.radius[k], rest, stretch, h));
   }
 }

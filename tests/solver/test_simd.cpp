@@ -27,6 +27,7 @@ bool same(const Vec3<T>& a, const Vec3<T>& b) {
 template <class T, int N>
 void checkLanes(unsigned seed, int cases) {
   using P = cpu::Pack<T, N>;
+  using L3 = cpu::Lanes3<T, N>;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const auto vec = [&](double s) { return Vec3<T>{T(s * u(rng)), T(s * u(rng)), T(s * u(rng))}; };
@@ -36,7 +37,7 @@ void checkLanes(unsigned seed, int cases) {
     T radius[N], rest[N], stretch[N];
     BondEnds<T> ends[N];
     BondHistory<T> hist[N];
-    Vec3<P> xi, xj, vi, vj, wi, wj, hs, hb;
+    L3 xi, xj, vi, vj, wi, wj, hs, hb;
     P pr, prest, pstretch, ht, pE, pG, pSn, pSt;
     const T dt = (c % 7 == 3) ? T(0) : T(2e-7 * (1.5 + u(rng)));
     const bool given = c % 2 == 1;  // the stretch formed by the caller (mixed precision)
@@ -53,25 +54,27 @@ void checkLanes(unsigned seed, int cases) {
       pE.set(l, par[l].youngsModulus), pG.set(l, par[l].shearModulus);
       pSn.set(l, par[l].normalStrength), pSt.set(l, par[l].shearStrength);
       pr.set(l, radius[l]), prest.set(l, rest[l]), pstretch.set(l, stretch[l]);
-      cpu::setLane(xi, l, ends[l].xi), cpu::setLane(xj, l, ends[l].xj);
-      cpu::setLane(vi, l, ends[l].vi), cpu::setLane(vj, l, ends[l].vj);
-      cpu::setLane(wi, l, ends[l].wi), cpu::setLane(wj, l, ends[l].wj);
-      cpu::setLane(hs, l, hist[l].shearForce), cpu::setLane(hb, l, hist[l].bendingMoment);
+      xi.set(l, ends[l].xi), xj.set(l, ends[l].xj), vi.set(l, ends[l].vi), vj.set(l, ends[l].vj);
+      wi.set(l, ends[l].wi), wj.set(l, ends[l].wj);
+      hs.set(l, hist[l].shearForce), hb.set(l, hist[l].bendingMoment);
       ht.set(l, hist[l].torsionMoment);
     }
     const BondParams<P> pp{pE, pG, pSn, pSt};
-    BondHistory<P> ph{hs, hb, ht};
-    const BondLoad<P> pl = bondUpdate(pp, pr, prest, BondEnds<P>{xi, xj, vi, vj, wi, wj}, P(dt), ph,
-                                      given ? &pstretch : nullptr);
+    BondHistory<P> ph{hs.pack(), hb.pack(), ht};
+    const BondLoad<P> pl = bondUpdate(pp, pr, prest,
+                                      BondEnds<P>{xi.pack(), xj.pack(), vi.pack(), vj.pack(), wi.pack(), wj.pack()},
+                                      P(dt), ph, given ? &pstretch : nullptr);
     const BondStress<P> ps = bondStress(pr, pl.normalForce, ph);
+    L3 f, ti, tj, hsOut, hbOut;
+    f.unpack(pl.forceJ), ti.unpack(pl.torqueI), tj.unpack(pl.torqueJ);
+    hsOut.unpack(ph.shearForce), hbOut.unpack(ph.bendingMoment);
     for (int l = 0; l < N; ++l) {
       BondHistory<T> h = hist[l];
       const BondLoad<T> sl = bondUpdate(par[l], radius[l], rest[l], ends[l], dt, h, given ? &stretch[l] : nullptr);
       const BondStress<T> ss = bondStress(radius[l], sl.normalForce, h);
-      const bool ok = same(cpu::lane(pl.forceJ, l), sl.forceJ) && same(cpu::lane(pl.torqueI, l), sl.torqueI) &&
-                      same(cpu::lane(pl.torqueJ, l), sl.torqueJ) && same(pl.normalForce[l], sl.normalForce) &&
-                      same(pl.length[l], sl.length) && same(cpu::lane(ph.shearForce, l), h.shearForce) &&
-                      same(cpu::lane(ph.bendingMoment, l), h.bendingMoment) &&
+      const bool ok = same(f.get(l), sl.forceJ) && same(ti.get(l), sl.torqueI) && same(tj.get(l), sl.torqueJ) &&
+                      same(pl.normalForce[l], sl.normalForce) && same(pl.length[l], sl.length) &&
+                      same(hsOut.get(l), h.shearForce) && same(hbOut.get(l), h.bendingMoment) &&
                       same(ph.torsionMoment[l], h.torsionMoment) && same(ps.normal[l], ss.normal) &&
                       same(ps.shear[l], ss.shear);
       mismatches += !ok;
