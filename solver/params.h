@@ -42,11 +42,19 @@ struct ModelTables {
   const ContactParams<T>& wallPair(std::size_t w, std::size_t p) const { return wall[w * materials + p]; }
 };
 
+// The bond constants per bond material in the law's type B (T, or float under mixed precision).
+template <class B>
+std::vector<BondParams<B>> makeBondTable(const Scene& s) {
+  std::vector<BondParams<B>> t;
+  for (const BondMaterial& m : s.bondMaterials) t.push_back(makeBondParams<B>(m));
+  return t;
+}
+
 template <class T>
 ModelTables<T> makeModelTables(const Scene& s) {
   ModelTables<T> t;
   t.materials = s.particleMaterials.size();
-  for (const BondMaterial& m : s.bondMaterials) t.bond.push_back(makeBondParams<T>(m));
+  t.bond = makeBondTable<T>(s);
   for (const ParticleMaterial& a : s.particleMaterials)
     for (const ParticleMaterial& b : s.particleMaterials) {
       t.particle.push_back(makeContactParams<T>(a, b, s.particleContact));

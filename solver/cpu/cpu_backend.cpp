@@ -134,7 +134,7 @@ CpuBackend<T>::CpuBackend(State<T>& state, const ModelTables<T>& tables, const S
     bondForceF_.resize(b.size());
     bondTorqueIF_.resize(b.size());
     bondTorqueJF_.resize(b.size());
-    for (const BondMaterial& m : scene.bondMaterials) bondFloat_.push_back(makeBondParams<float>(m));
+    bondFloat_ = makeBondTable<float>(scene);
   } else {
     bondForce_.resize(b.size());
     bondTorqueI_.resize(b.size());

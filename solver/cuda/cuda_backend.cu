@@ -225,8 +225,7 @@ CudaBackend<T, B>::CudaBackend(State<T>& state, const Scene& scene)
   dBondEntry_.upload(setup_.bonds.entry, stream_);
   bLoad_.resize(3 * b.size());  // one record per bond (cuda::bondRecord)
   {
-    std::vector<BondParams<B>> bond;  // B's own rounding of the scene's values (as the CPU's bondFloat_)
-    for (const BondMaterial& m : scene.bondMaterials) bond.push_back(makeBondParams<B>(m));
+    const std::vector<BondParams<B>> bond = makeBondTable<B>(scene);  // B's rounding, as the CPU's
     dBond_.upload(bond, stream_);
     PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // pageable, local
   }
