@@ -6,6 +6,11 @@
 #include <cstdio>
 #include <limits>
 #include <unordered_map>
+#include <utility>
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 
 #include "common/union_find.h"
 #include "imaging/morphology.h"
@@ -52,21 +57,32 @@ std::vector<std::uint32_t> surfaceClusters(const AreaQuery& q, double reach) {
     for (auto& v : c[p]) v = std::clamp<std::int64_t>(v, -(1 << 20) + 2, (1 << 20) - 2);
     cells[key(c[p][0], c[p][1], c[p][2])].push_back(std::uint32_t(p));
   }
-  for (std::size_t p = 0; p < n; ++p) {
-    const Vec3d& x = (*q.position)[p];
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const auto it = cells.find(key(c[p][0] + dx, c[p][1] + dy, c[p][2] + dz));
-          if (it == cells.end()) continue;
-          for (const std::uint32_t o : it->second) {
-            if (o <= p) continue;
-            const Vec3d& y = (*q.position)[o];
-            const double d = std::sqrt((x.x - y.x) * (x.x - y.x) + (x.y - y.y) * (x.y - y.y) + (x.z - y.z) * (x.z - y.z));
-            if (d - (*q.radius)[p] - (*q.radius)[o] < 2 * reach) uf.join(std::uint32_t(p), o);
+  // The pairs within reach that bonds do not join already, found in parallel against the bond
+  // clusters (read-only), then joined: the partition, and so the labels (below), do not depend on
+  // the order of the joins.
+  std::vector<std::uint32_t> bonded(n);
+  for (std::size_t p = 0; p < n; ++p) bonded[p] = uf.find(std::uint32_t(p));
+  tbb::enumerable_thread_specific<std::vector<std::pair<std::uint32_t, std::uint32_t>>> found;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 512), [&](const tbb::blocked_range<std::size_t>& range) {
+    auto& out = found.local();
+    for (std::size_t p = range.begin(); p < range.end(); ++p) {
+      const Vec3d& x = (*q.position)[p];
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const auto it = cells.find(key(c[p][0] + dx, c[p][1] + dy, c[p][2] + dz));
+            if (it == cells.end()) continue;
+            for (const std::uint32_t o : it->second) {
+              if (o <= p || bonded[o] == bonded[p]) continue;
+              const Vec3d& y = (*q.position)[o];
+              const double d = std::sqrt((x.x - y.x) * (x.x - y.x) + (x.y - y.y) * (x.y - y.y) + (x.z - y.z) * (x.z - y.z));
+              if (d - (*q.radius)[p] - (*q.radius)[o] < 2 * reach) out.push_back({std::uint32_t(p), o});
+            }
           }
-        }
-  }
+    }
+  });
+  for (const auto& pairs : found)
+    for (const auto& [a, b] : pairs) uf.join(a, b);
   // 2. clusters whose boxes (grown by the reach) overlap are one: a cluster inside another's box
   //    may sit in a closed cavity of it, which only a common flood fill can tell.
   for (bool merged = true; merged;) {

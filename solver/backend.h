@@ -49,6 +49,19 @@ struct Energies {
   double total() const { return translational + rotational + bond + contact; }
 };
 
+// Device addresses of a CUDA backend's geometry, for a coupled run's hand-over on the device
+// (Backend::deviceGeometry): positions Vec3<P>, radii P, bond radii and rest lengths Q, bond status;
+// P = double when particleDouble (else float), Q likewise with bondDouble. Valid until the next step.
+struct DeviceGeometry {
+  const void* position = nullptr;
+  void* radius = nullptr;
+  void* bondRadius = nullptr;
+  void* bondRest = nullptr;
+  const std::uint8_t* bondStatus = nullptr;
+  bool particleDouble = true, bondDouble = true;
+  std::size_t particles = 0, bonds = 0;
+};
+
 template <class T>
 class Backend {
 public:
@@ -73,6 +86,20 @@ public:
   // grew (shrinkage), so the neighbour list stays valid; prime() follows.
   virtual void syncGeometryToHost() { syncToHost(); }
   virtual void geometryChanged() { stateChanged(); }
+  // The hand-over without the host (CUDA): deviceGeometry() fills g with the current device arrays
+  // after the backend's work so far has finished, or returns false (the CPU: use the host path).
+  // A transport that wrote radii, bond radii and rest lengths there calls geometryChangedOnDevice()
+  // (instead of geometryChanged()): the host's copies of those three are stale until syncToHost(),
+  // which then downloads them too; prime() follows.
+  virtual bool deviceGeometry(DeviceGeometry& g) {
+    (void)g;
+    return false;
+  }
+  virtual void geometryChangedOnDevice() {}
+  // A history row's download: the host State current except the bond loads (shear force, bending
+  // and torsion moments) and the wall springs, which only snapshots and checkpoints read (CUDA:
+  // ~60 % of syncToHost's bytes in double on 1.3 M bonds). Call syncToHost() before reading those.
+  virtual void syncForRecord() { syncToHost(); }
   // A continued run (Simulation::restore): after prime() and syncToHost(), the host put the
   // checkpoint's forces, torques, bond springs and status, wall and contact histories back into
   // State (the priming pass re-evaluated them at dt = 0 and rounded them differently); make the

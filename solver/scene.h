@@ -162,6 +162,11 @@ struct ThermalSettings {
   std::uint64_t surfaceUpdateBrokenBonds = 0;
   double surfaceUpdateBrokenFraction = 0.0;  // the same trigger as a fraction of the bonds (0: off)
   double surfaceUpdateInterval = 0.0;     // s
+  // > 0: a re-detection runs on a background thread, on the geometry of the transport step that
+  // triggered it, while the run goes on, and its areas take effect this many transport steps later
+  // (scaled by (r_now / r_then)^2, like shrinkage): deterministic, whatever the thread timing.
+  // 0: detected and applied at once, the run waiting.
+  std::uint64_t surfaceUpdateLag = 0;
   double surfaceVoxelSize = 12e-6;        // m, of the re-detection (the paper's CT voxel)
   double surfaceProbeDiameter = 100e-6;   // m (the bed material, Sect. 2.5.2)
   ConversionLaws laws;                // species, external heat, drying, pyrolysis

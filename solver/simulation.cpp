@@ -34,7 +34,8 @@ Simulation<T>::Simulation(const Scene& scene, BackendFactory<T> backend, bool ch
   backend_ = (backend ? backend : &makeCpuBackend<T>)(state_, tables_, scene_);
   backend_->prime(stats_);
   recordEvents();
-  energyBudget_ = backend_->energies().total() + 1e-6 * energyCapacity();
+  capacity_ = energyCapacity();
+  energyBudget_ = backend_->energies().total() + 1e-6 * capacity_;
 }
 
 template <class T>
@@ -159,20 +160,27 @@ std::vector<Vec3d> Simulation<T>::wallForces() const {
 template <class T>
 void Simulation<T>::geometryChanged() {
   backend_->geometryChanged();
-  reprime();
+  reprime(false);
+}
+
+template <class T>
+void Simulation<T>::geometryChangedOnDevice() {
+  backend_->geometryChangedOnDevice();
+  reprime(false);
 }
 
 template <class T>
 void Simulation<T>::stateChanged() {
   backend_->stateChanged();
-  reprime();
+  reprime(true);
 }
 
 template <class T>
-void Simulation<T>::reprime() {
+void Simulation<T>::reprime(bool capacity) {
   backend_->prime(stats_);
   recordEvents();
-  energyBudget_ = std::max(energyBudget_, backend_->energies().total() + 1e-6 * energyCapacity());
+  if (capacity) capacity_ = energyCapacity();
+  energyBudget_ = std::max(energyBudget_, backend_->energies().total() + 1e-6 * capacity_);
 }
 
 namespace {

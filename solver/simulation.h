@@ -101,6 +101,11 @@ public:
   // forces are re-evaluated as stateChanged() does, without rebuilding the neighbour list.
   void syncGeometryToHost() { backend_->syncGeometryToHost(); }
   void geometryChanged();
+  // The same hand-over on the device (Backend::deviceGeometry): false when the backend has none.
+  bool deviceGeometry(DeviceGeometry& g) { return backend_->deviceGeometry(g); }
+  void geometryChangedOnDevice();
+  // Backend::syncForRecord: the host state current but the bond loads and wall springs.
+  void syncForRecord() { backend_->syncForRecord(); }
 
   // Continue a run: replaces the state by a checkpointed one (same particles, bonds and walls as
   // this scene; InputError naming `where` otherwise) and the event logs and energy watch by the
@@ -121,8 +126,12 @@ public:
 private:
   void checkBlowup();
   void recordEvents();
-  void reprime();  // after the host changed the state: forces at dt = 0, events, the energy watch re-based
+  // After the host changed the state: forces at dt = 0, events, the energy watch re-based. The watch's
+  // floor (1e-6 of energyCapacity) is re-evaluated when `capacity` (a full state change), kept on a
+  // geometry hand-over (shrinkage only lowers it; the host copies of the bonds may be on the device).
+  void reprime(bool capacity);
   double energyCapacity() const;
+  double capacity_ = 0;  // energyCapacity() at the last full state change
 
   Scene scene_;
   State<T> state_;

@@ -13,6 +13,9 @@ OUT/speed_study.svg (force-strain curves of set A, every speed).
 import csv, json, math, re, sys, os
 
 
+PRECISIONS = ["double", "mixed", "float"]  # at equal v_eff and S the double run is the reference
+
+
 def history(path):
     rows = list(csv.reader(open(path)))
     head = [c.split(" [")[0] for c in rows[0]]
@@ -25,24 +28,24 @@ def main():
     d_raw = float(sys.argv[sys.argv.index("--raw-diameter") + 1]) if "--raw-diameter" in sys.argv else 6e-3
     runs = []
     for f in sorted(os.listdir(out)):
-        m = re.match(r"([A-Z])-v([0-9.]+)-S([0-9.]+)\.history\.csv$", f)
+        m = re.match(r"([A-Z])-v([0-9.]+)-S([0-9.]+)(?:-p(double|mixed|float))?\.history\.csv$", f)
         if not m:
             continue
-        s, v, S = m.group(1), float(m.group(2)), float(m.group(3))
+        s, v, S, prec = m.group(1), float(m.group(2)), float(m.group(3)), m.group(4) or "double"
         h = history(os.path.join(out, f))
         txt = open(os.path.join(out, f.replace(".history.csv", ".txt"))).read()
         wall = re.search(r"wall time ([0-9.]+) s, ([0-9.]+) ns per bond-step \((\d+) particles, (\d+) bonds", txt)
-        steps = re.search(r"at step (\d+)", txt)
+        steps = re.search(r"stopped \([a-z_]+\) at step (\d+)", txt)
         strain = [(a + b) / d_raw for a, b in zip(h["wall0_displacement"], h["wall1_displacement"])]
         force = [0.5 * (abs(a) + abs(b)) for a, b in zip(h["wall0_force_x"], h["wall1_force_x"])]
         nb = int(wall.group(4)) if wall else 0
-        runs.append(dict(set=s, v_mm_s=v, mass_scaling=S, v_eff_mm_s=v * math.sqrt(S), strain=strain, force=force,
+        runs.append(dict(set=s, precision=prec, v_mm_s=v, mass_scaling=S, v_eff_mm_s=v * math.sqrt(S), strain=strain, force=force,
                          broken=h["broken_bonds"], contact=h["contact_particle_fraction"],
                          wall_s=float(wall.group(1)) if wall else None, steps=int(steps.group(1)) if steps else None,
                          particles=int(wall.group(3)) if wall else None, bonds=nb))
     table = []
     for s in sorted({r["set"] for r in runs}):
-        rs = sorted([r for r in runs if r["set"] == s], key=lambda r: (r["v_eff_mm_s"], r["mass_scaling"]))
+        rs = sorted([r for r in runs if r["set"] == s], key=lambda r: (r["v_eff_mm_s"], r["mass_scaling"], PRECISIONS.index(r["precision"])))
         ref = rs[0]
 
         def at(r, e):  # linear interpolation of the force at strain e
@@ -60,7 +63,7 @@ def main():
             l2 = math.sqrt(sum((at(r, e) - f) ** 2 for e, f in zip(ref["strain"], ref["force"]))) / norm
             pk = max(r["force"])
             e_pk = r["strain"][r["force"].index(pk)]
-            table.append(dict(set=s, v_mm_s=r["v_mm_s"], mass_scaling=r["mass_scaling"], v_eff_mm_s=r["v_eff_mm_s"],
+            table.append(dict(set=s, precision=r["precision"], v_mm_s=r["v_mm_s"], mass_scaling=r["mass_scaling"], v_eff_mm_s=r["v_eff_mm_s"],
                               reference=r is ref, steps=r["steps"], wall_s=r["wall_s"], particles=r["particles"],
                               bonds=r["bonds"], l2_force_rel=l2, peak_force_N=pk, peak_force_err_rel=pk / pk_ref - 1,
                               peak_strain=e_pk, peak_strain_err=e_pk - e_ref,
@@ -69,10 +72,10 @@ def main():
                               if r["bonds"] and r["strain"][-1] > 0 else None,
                               contact_fraction_start=r["contact"][0], contact_fraction_end=r["contact"][-1]))
     json.dump(dict(raw_diameter_m=d_raw, runs=table), open(os.path.join(out, "speed_study.json"), "w"), indent=1)
-    print("%-3s %8s %8s %8s %9s %8s %8s %8s %8s %8s" % ("set", "v mm/s", "S", "v_eff", "steps", "wall s", "L2", "peak", "e_peak", "broken"))
+    print("%-3s %-6s %8s %8s %8s %9s %8s %8s %8s %8s %8s" % ("set", "prec", "v mm/s", "S", "v_eff", "steps", "wall s", "L2", "peak", "e_peak", "broken"))
     for t in table:
-        print("%-3s %8g %8g %8g %9s %8s %8.4f %+8.4f %+8.4f %8.4f%s" % (
-            t["set"], t["v_mm_s"], t["mass_scaling"], t["v_eff_mm_s"], t["steps"], t["wall_s"], t["l2_force_rel"],
+        print("%-3s %-6s %8g %8g %8g %9s %8s %8.4f %+8.4f %+8.4f %8.4f%s" % (
+            t["set"], t["precision"], t["v_mm_s"], t["mass_scaling"], t["v_eff_mm_s"], t["steps"], t["wall_s"], t["l2_force_rel"],
             t["peak_force_err_rel"], t["peak_strain_err"], t["broken_fraction_end"] or 0, "  (reference)" if t["reference"] else ""))
     # SVG: set A's curves.
     a = sorted([r for r in runs if r["set"] == "A"], key=lambda r: r["v_eff_mm_s"])

@@ -7,7 +7,8 @@
 # contact and bond laws have no rate of their own; local damping is dimensionless), so the table is
 # in v_eff = v sqrt(S) and pairs of runs with the same v_eff check that.
 #   BPMRUN=build/ci/apps/bpm-run STATE=devol.h5:last OUT=out bash bench/compression/speed_study.sh
-# Env: BACKEND (cpu|cuda), RUNS ("set:v_mm_s:S ..."; default below), SCENES (data/scenes),
+# Env: BACKEND (cpu|cuda), RUNS ("set:v_mm_s:S[:precision] ..."; default below; precision double
+# (default), mixed or float: bpm-run --precision, the run named <set>-v<v>-S<S>-p<precision>), SCENES (data/scenes),
 # DEADLINE (epoch seconds: runs not started by then are skipped, a running one is interrupted).
 set -u
 : "${BPMRUN:?BPMRUN=path/to/bpm-run}" "${STATE:?STATE=results.h5:last}" "${OUT:?OUT=folder}"
@@ -17,8 +18,10 @@ RUNS=${RUNS:-"A:2:1 A:5:1 A:10:1 A:20:1 A:50:1 A:100:1 A:200:1 A:500:1 A:2:100 A
 mkdir -p "$OUT"
 declare -A FILE=([A]=compression.toml [B]=compression-drop.toml [C]=compression-kink.toml)
 for r in $RUNS; do
-  IFS=: read -r set v S <<< "$r"
+  IFS=: read -r set v S prec <<< "$r"
+  prec=${prec:-double}
   name="$set-v$v-S$S"
+  [ "$prec" != double ] && name="$name-p$prec"
   # 0.3 mm per platen (10 % of the raw 6 mm diameter), 400 history rows, snapshots at both ends only.
   read -r T H vm < <(python3 -c "v=$v*1e-3; T=0.3e-3/v; print(repr(T), repr(T/400), repr(v))")
   sed -e "s/^end_time = .*/end_time = $T/" -e "s/^mass_scaling = .*/mass_scaling = $S/" \
@@ -30,7 +33,7 @@ for r in $RUNS; do
   left=$(( ${DEADLINE:-9999999999} - $(date +%s) ))
   [ "$left" -gt 5 ] || { echo "$name skipped (deadline)"; continue; }
   t0=$(date +%s.%N)
-  timeout -s INT "$left" "$BPMRUN" -q --force --backend "$BACKEND" --scene "$OUT/$name.toml" --structure "$STATE" --out "$OUT/$name.h5" \
+  timeout -s INT "$left" "$BPMRUN" -q --force --backend "$BACKEND" --precision "$prec" --scene "$OUT/$name.toml" --structure "$STATE" --out "$OUT/$name.h5" \
     > "$OUT/$name.txt" 2>&1
   rc=$?
   echo "$name rc $rc wall $(python3 -c "import time; print(round(time.time() - $t0, 2))") s: $(grep -E 'stopped' "$OUT/$name.txt" | head -1)"

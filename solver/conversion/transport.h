@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "solver/backend.h"
 #include "solver/backend_setup.h"
 #include "solver/scene.h"
 
@@ -51,6 +52,13 @@ struct TransportState {
   // Coupled runs: the broken-bond count and the time of the last surface update (their triggers).
   std::uint64_t surfaceBroken = 0;
   double surfaceTime = 0;
+  // A lagged surface update (thermal.surface_update_lag > 0) detected at surfaceTime but not yet
+  // applied: the area0 it sets (the detected areas re-based by (r0 / r at detection)^2); empty
+  // when none is pending. Host only; travels in the checkpoint.
+  std::vector<double> pendingArea0;
+  // Coupled runs: > 1 while each transport step runs as this many sub-steps (the local limit fell
+  // below the step, e.g. after a surface update; solver/io/coupled.cpp); 0 = not split.
+  std::uint64_t subSteps = 0;
   std::size_t size() const { return temperature.size(); }
   std::size_t bonds() const { return pair.size(); }
 };
@@ -117,6 +125,26 @@ public:
   // and bondIntact (the mechanics moved and broke): upload those two (CUDA: 4.3 MB instead of ~65 MB
   // for 0.13 M particles / 1.3 M bonds). Whatever else the host edits goes through stateChanged().
   virtual void inputsChanged() { stateChanged(); }
+  // The hand-over on the device instead (a CUDA transport beside the CUDA mechanics,
+  // Backend::deviceGeometry): pullGeometry takes the positions and bondIntact from g in place of
+  // inputsChanged() (false: not possible here; use the host path); after the step, pushGeometry
+  // writes the radii, the bond radii and the rest lengths restLength0 x bondLength / bondLength0
+  // (Eq. 36) into g, rounded as the host path rounds them (to g's particle type, then its bond type).
+  // The host's positions and bondIntact are then stale until syncToHost().
+  virtual bool pullGeometry(const DeviceGeometry& g) {
+    (void)g;
+    return false;
+  }
+  virtual void pushGeometry(const DeviceGeometry& g, const std::vector<double>& restLength0) {
+    (void)g, (void)restLength0;
+  }
+  // markCharOnset() of the current state (CUDA: on the device; the host's charOnset with the
+  // particle fields).
+  virtual void markCharOnset() = 0;
+  // Make the host's particle fields current (temperature, species masses, porosity, radius,
+  // external area, char onset, the balances): what a history row, the fragments and the stop test
+  // read. The bond fields and, after pullGeometry, the positions and bondIntact need syncToHost().
+  virtual void syncParticlesToHost() { syncToHost(); }
 };
 
 class TransportPass final : public TransportStepper {
@@ -126,6 +154,7 @@ public:
   double step(double dt) override;
   void syncToHost() override {}
   void stateChanged() override {}
+  void markCharOnset() override { pbpm::markCharOnset(s_); }
   // Shrinkage: radii (Eqs. 33-35) and bond factors (Eqs. 36-37) from the current masses; external
   // areas scale with (r/r0)^2 until the next surface update. Called by step() when shrinkage is on.
   void shrink();

@@ -20,7 +20,8 @@ namespace pbpm {
 enum class FieldOn { Particle, Bond };
 
 // f(name, unit, member pointer, FieldOn, optional): optional fields may be missing from older
-// files (char_onset_time: empty means "no onset yet" for every particle).
+// files (char_onset_time: empty means "no onset yet" for every particle) and are not written
+// while empty (pending_area0: none pending).
 template <class F>
 void forEachTransportFieldMember(F&& f) {
   using S = TransportState;
@@ -36,23 +37,27 @@ void forEachTransportFieldMember(F&& f) {
   f("bond_length", "m", &S::bondLength, FieldOn::Bond, false);
   f("bond_intact", "1", &S::bondIntact, FieldOn::Bond, false);
   f("char_onset_time", "s", &S::charOnset, FieldOn::Particle, true);
+  f("pending_area0", "m^2", &S::pendingArea0, FieldOn::Particle, true);  // empty: no lagged update pending
 }
 
-// f(name, member pointer): the scalars (attributes of /checkpoint/transport).
+// f(name, member pointer, optional): the scalars (attributes of /checkpoint/transport). Optional
+// ones may be missing from older files (then 0) and enter the checksum only when not 0, so that
+// older checkpoints keep their checksums.
 template <class F>
 void forEachTransportScalarMember(F&& f) {
   using S = TransportState;
-  f("time", &S::time);
-  f("step", &S::step);
-  f("heat_in", &S::heatIn);
-  f("sensible", &S::sensible);
-  f("latent", &S::latent);
-  f("reaction", &S::reaction);
-  f("evaporated", &S::evaporated);
-  f("volatiles", &S::volatiles);
-  f("last_limit", &S::lastLimit);
-  f("surface_broken", &S::surfaceBroken);
-  f("surface_time", &S::surfaceTime);
+  f("time", &S::time, false);
+  f("step", &S::step, false);
+  f("heat_in", &S::heatIn, false);
+  f("sensible", &S::sensible, false);
+  f("latent", &S::latent, false);
+  f("reaction", &S::reaction, false);
+  f("evaporated", &S::evaporated, false);
+  f("volatiles", &S::volatiles, false);
+  f("last_limit", &S::lastLimit, false);
+  f("surface_broken", &S::surfaceBroken, false);
+  f("surface_time", &S::surfaceTime, false);
+  f("sub_steps", &S::subSteps, true);
 }
 
 }  // namespace pbpm

@@ -97,12 +97,17 @@ public:
   void syncToHost() override;
   void syncGeometryToHost() override;
   void geometryChanged() override;
+  bool deviceGeometry(DeviceGeometry& g) override;
+  void geometryChangedOnDevice() override { hostGeometryStale_ = true; }
+  void syncForRecord() override { download(false); }
   void loadsRestored() override;
 
   CudaBackendInfo info() const { return {nl_.builds(), nl_.pairCount(), nl_.cellCount(), syncs_}; }
 
 private:
   void upload();
+  void download(bool loads);  // the host State (loads: with the bond loads and wall springs)
+  void downloadStale();
   void rebuild();
   void removeLeaving(StepStats& out);
   void forces(T dt, bool kick);
@@ -203,6 +208,10 @@ private:
   std::vector<std::uint8_t> hLeaving_, hStatus_;
   std::vector<Vec3<T>> hX_;
   bool rebuildRequested_ = true;
+  // A transport wrote radii, bond radii and rest lengths on the device (geometryChangedOnDevice):
+  // the host's copies are stale until the next download. hostLoadsStale_: the bond loads and wall
+  // springs after download(false). stateChanged() downloads what is stale before it uploads.
+  bool hostGeometryStale_ = false, hostLoadsStale_ = false;
 };
 
 template <class T, class B>
@@ -286,12 +295,18 @@ void CudaBackend<T, B>::upload() {
 
 template <class T, class B>
 void CudaBackend<T, B>::stateChanged() {
+  downloadStale();  // the host edited what it had; the device's copies of the rest are newer
   upload();
   rebuildRequested_ = true;
 }
 
 template <class T, class B>
 void CudaBackend<T, B>::syncToHost() {
+  download(true);
+}
+
+template <class T, class B>
+void CudaBackend<T, B>::download(bool loads) {
   ParticleArrays<T>& p = s_.particles;
   BondArrays<T>& b = s_.bonds;
   x_[cur_].download(p.position, stream_);
@@ -300,13 +315,30 @@ void CudaBackend<T, B>::syncToHost() {
   f_.download(p.force, stream_);
   t_.download(p.torque, stream_);
   flags_.download(p.flags, stream_);
-  downloadAs(bShear_, b.shearForce, stream_);
-  downloadAs(bBending_, b.bendingMoment, stream_);
-  downloadAs(bTorsion_, b.torsionMoment, stream_);
   bStatus_.download(b.status, stream_);
-  wallShear_.download(s_.wallShear, stream_);
   nl_.pairs.download(s_.contacts.pair, stream_);
   contactShear_.download(s_.contacts.shear, stream_);
+  if (loads) hostLoadsStale_ = true;  // downloadStale() fetches them now
+  downloadStale();
+  if (!loads) hostLoadsStale_ = true;
+}
+
+// What the host holds stale (geometryChangedOnDevice, download(false)), downloaded.
+template <class T, class B>
+void CudaBackend<T, B>::downloadStale() {
+  if (hostLoadsStale_) {
+    downloadAs(bShear_, s_.bonds.shearForce, stream_);
+    downloadAs(bBending_, s_.bonds.bendingMoment, stream_);
+    downloadAs(bTorsion_, s_.bonds.torsionMoment, stream_);
+    wallShear_.download(s_.wallShear, stream_);
+    hostLoadsStale_ = false;
+  }
+  if (hostGeometryStale_) {
+    radius_.download(s_.particles.radius, stream_);
+    downloadAs(bRadius_, s_.bonds.radius, stream_);
+    downloadAs(bRest_, s_.bonds.restLength, stream_);
+    hostGeometryStale_ = false;
+  }
 }
 
 template <class T, class B>
@@ -316,11 +348,34 @@ void CudaBackend<T, B>::syncGeometryToHost() {
 }
 
 template <class T, class B>
+bool CudaBackend<T, B>::deviceGeometry(DeviceGeometry& g) {
+  PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // the step's kernels have written x_[cur_] and the status
+  g.position = x_[cur_].data();
+  g.radius = radius_.data();
+  g.bondRadius = bRadius_.data();
+  g.bondRest = bRest_.data();
+  g.bondStatus = bStatus_.data();
+  g.particleDouble = std::is_same_v<T, double>;
+  g.bondDouble = std::is_same_v<B, double>;
+  g.particles = s_.particles.size();
+  g.bonds = s_.bonds.size();
+  return true;
+}
+
+template <class T, class B>
 void CudaBackend<T, B>::geometryChanged() {
+  hostGeometryStale_ = false;  // the host wrote all three arrays
   radius_.upload(s_.particles.radius, stream_);
   uploadAs(bRadius_, s_.bonds.radius, stream_);
   uploadAs(bRest_, s_.bonds.restLength, stream_);
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // pageable host memory
+  if constexpr (!std::is_same_v<T, B>) {
+    // Mixed precision: the host keeps the bond geometry the device runs with (rounded to B), as a
+    // device-side hand-over (TransportStepper::pushGeometry) leaves it, so that a checkpoint holds
+    // the same bits whichever way the geometry came.
+    for (T& r : s_.bonds.radius) r = T(B(r));
+    for (T& l : s_.bonds.restLength) l = T(B(l));
+  }
 }
 
 // The checkpoint's loads and histories replace what prime() computed at dt = 0. The gather of

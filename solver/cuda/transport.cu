@@ -13,6 +13,10 @@
 //      balances on the device; the step's limit;
 //   4. with shrinkage: shrinkParticlesKernel, shrinkBondsKernel (TransportPass::shrink());
 //   5. one 8-byte copy of the limit into pinned memory and one stream synchronisation.
+// Beside a CUDA mechanics backend (Backend::deviceGeometry) the coupled hand-over stays on the
+// device too: pullKernels copy the positions and bond status in (for inputsChanged's upload),
+// pushKernels write radii, bond radii and rest lengths out (for shrinkMechanics' loops and the
+// backend's geometryChanged upload), rounded as those round; charOnsetKernel is markCharOnset().
 // Every per-particle and per-bond operation is the CPU's, in the CPU's order; with FMA contraction
 // off (-fmad=false) and the shared exp/expm1/cbrt of solver/models/hd_math.h the fields are the
 // CPU's bit for bit. The balances are sums in another (fixed) order than TBB's: equal to rounding.
@@ -29,6 +33,7 @@
 #include "solver/cuda/check.cuh"
 #include "solver/cuda/cuda_backend.h"
 #include "solver/cuda/device_array.cuh"
+#include "solver/models/breakage.h"
 #include "solver/models/conduction.h"
 #include "solver/models/particle_conversion.h"
 #include "solver/models/shrinkage.h"
@@ -176,6 +181,45 @@ __global__ void shrinkBondsKernel(BondView b, const double* radius, const double
   b.length[k] = b.length0[k] * f;
 }
 
+__global__ void charOnsetKernel(const double* moisture, const double* biomass, const double* charMass, double* onset,
+                                double time, std::uint32_t n) {
+  const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k >= n || onset[k] >= 0) return;
+  const double m = moisture[k] + biomass[k] + charMass[k];
+  if (m > 0 && charMass[k] >= kCharOnset * m) onset[k] = time;
+}
+
+// The mechanics' positions (Vec3<P>) and bond status into the transport's inputs, as the host path
+// converts them (vec3Cast<double>, status == kBondIntact).
+template <class P>
+__global__ void pullPositionsKernel(const Vec3<P>* x, Vec3d* position, std::uint32_t n) {
+  const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k < n) position[k] = vec3Cast<double>(x[k]);
+}
+
+__global__ void pullStatusKernel(const std::uint8_t* status, std::uint8_t* intact, std::uint32_t m) {
+  const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k < m) intact[k] = status[k] == kBondIntact;
+}
+
+// CoupledTransport::shrinkMechanics on the device: the host path rounds to the mechanics' particle
+// type P and then uploads to the bond type Q (uploadAs).
+template <class P>
+__global__ void pushRadiiKernel(const double* radius, P* out, std::uint32_t n) {
+  const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k < n) out[k] = P(radius[k]);
+}
+
+template <class P, class Q>
+__global__ void pushBondsKernel(const double* bondRadius, const double* bondLength, const double* bondLength0,
+                                const double* restLength0, Q* radius, Q* rest, std::uint32_t m) {
+  const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k >= m) return;
+  const double s = bondLength[k] / bondLength0[k];  // Eq. 36's factor
+  radius[k] = Q(P(bondRadius[k]));
+  rest[k] = Q(P(restLength0[k] * s));
+}
+
 class CudaTransport final : public TransportStepper {
 public:
   CudaTransport(TransportState& state, const Scene& scene);
@@ -188,11 +232,16 @@ public:
   void syncToHost() override;
   void stateChanged() override;
   void inputsChanged() override;
+  bool pullGeometry(const DeviceGeometry& g) override;
+  void pushGeometry(const DeviceGeometry& g, const std::vector<double>& restLength0) override;
+  void markCharOnset() override;
+  void syncParticlesToHost() override;
 
   std::uint64_t syncs() const { return syncs_; }
 
 private:
   void upload();
+  void downloadParticles();
   void uploadInputs();
   void release() noexcept;
   ParticleView particles() {
@@ -216,6 +265,8 @@ private:
   std::uint64_t syncs_ = 0;
   int cur_ = 0;              // temperature_[cur_] holds T^n
   bool hostCurrent_ = true;  // the host state equals the device's (after an upload or syncToHost)
+  bool particlesCurrent_ = true;  // the host's particle fields and balances equal the device's
+  bool devicePulled_ = false;     // positions and bondIntact came from the device (pullGeometry): the host's are stale
 
   DeviceArray<double> temperature_[2];
   DeviceArray<double> moisture_, biomass_, charMass_, porosity_, radius_, externalArea_;
@@ -227,6 +278,7 @@ private:
   DeviceArray<std::uint32_t> start_;
   DeviceArray<Incidence> incidence_;
   DeviceArray<double> partial_, balances_, limit_;
+  DeviceArray<double> charOnset_, restLength0_;
 };
 
 CudaTransport::CudaTransport(TransportState& state, const Scene& scene)
@@ -271,6 +323,7 @@ void CudaTransport::release() noexcept {
 CudaTransport::~CudaTransport() { release(); }
 
 void CudaTransport::upload() {
+  if (s_.charOnset.size() != s_.size()) s_.charOnset.assign(s_.size(), -1.0);  // as markCharOnset() starts
   const TransportState& s = s_;
   const std::size_t n = s.size(), m = s.bonds();
   const auto checkSize = [](std::size_t got, std::size_t want, const char* what) {
@@ -295,6 +348,7 @@ void CudaTransport::upload() {
   biomass0_.upload(s.biomass0, stream_);
   radius0_.upload(s.radius0, stream_);
   area0_.upload(s.area0, stream_);
+  charOnset_.upload(s.charOnset, stream_);
   if (mechanics_) position_.upload(s.position, stream_);  // the distance of a bond (the mechanics moves them)
   pair_.upload(s.pair, stream_);
   bondRadius0_.upload(s.bondRadius0, stream_);
@@ -306,7 +360,8 @@ void CudaTransport::upload() {
   balances_.upload(balances, stream_);
   // The uploads read pageable host memory; finish them before the host may change it.
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));
-  hostCurrent_ = true;
+  hostCurrent_ = particlesCurrent_ = true;
+  devicePulled_ = false;
 }
 
 // The fields that only the host writes: positions (the mechanics), bondIntact (breakage) and the
@@ -315,8 +370,10 @@ void CudaTransport::uploadInputs() {
   const TransportState& s = s_;
   if (s.bondIntact.size() != s.bonds() || s.area0.size() != s.size() || (mechanics_ && s.position.size() != s.size()))
     throw std::runtime_error("CUDA transport: TransportState field of the wrong size");
-  if (mechanics_) position_.upload(s.position, stream_);
-  intact_.upload(s.bondIntact, stream_);
+  if (!devicePulled_) {  // else the device's positions and bondIntact are the newer ones
+    if (mechanics_) position_.upload(s.position, stream_);
+    intact_.upload(s.bondIntact, stream_);
+  }
   area0_.upload(s.area0, stream_);
   mass0_.upload(s.mass0, stream_);
   moisture0_.upload(s.moisture0, stream_);
@@ -346,10 +403,74 @@ void CudaTransport::inputsChanged() {
   if (mechanics_) position_.upload(s.position, stream_);
   intact_.upload(s.bondIntact, stream_);
   PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // pageable host memory
+  devicePulled_ = false;
+}
+
+bool CudaTransport::pullGeometry(const DeviceGeometry& g) {
+  const std::uint32_t n = static_cast<std::uint32_t>(s_.size()), m = static_cast<std::uint32_t>(s_.bonds());
+  if (g.particles != n || g.bonds != m || !g.position || !g.bondStatus) return false;
+  if (mechanics_ && n) {
+    if (g.particleDouble)
+      pullPositionsKernel<<<cuda::blocksFor(n, kThreads), kThreads, 0, stream_>>>(
+          static_cast<const Vec3<double>*>(g.position), position_.data(), n);
+    else
+      pullPositionsKernel<<<cuda::blocksFor(n, kThreads), kThreads, 0, stream_>>>(
+          static_cast<const Vec3<float>*>(g.position), position_.data(), n);
+    PBPM_CUDA_LAUNCHED();
+  }
+  if (m) {
+    pullStatusKernel<<<cuda::blocksFor(m, kThreads), kThreads, 0, stream_>>>(g.bondStatus, intact_.data(), m);
+    PBPM_CUDA_LAUNCHED();
+  }
+  // No synchronisation: step() runs on this stream, and the mechanics waits for pushGeometry's.
+  devicePulled_ = true;
+  hostCurrent_ = false;
+  return true;
+}
+
+template <class P, class Q>
+void launchPushBonds(const DeviceGeometry& g, const double* bondRadius, const double* bondLength,
+                     const double* bondLength0, const double* restLength0, std::uint32_t m, cudaStream_t stream) {
+  pushBondsKernel<P, Q><<<cuda::blocksFor(m, kThreads), kThreads, 0, stream>>>(
+      bondRadius, bondLength, bondLength0, restLength0, static_cast<Q*>(g.bondRadius), static_cast<Q*>(g.bondRest), m);
+  PBPM_CUDA_LAUNCHED();
+}
+
+void CudaTransport::pushGeometry(const DeviceGeometry& g, const std::vector<double>& restLength0) {
+  const std::uint32_t n = static_cast<std::uint32_t>(s_.size()), m = static_cast<std::uint32_t>(s_.bonds());
+  if (g.particles != n || g.bonds != m || restLength0.size() != m)
+    throw std::runtime_error("CUDA transport: pushGeometry's arrays do not match the transport state");
+  if (restLength0_.size() != m) restLength0_.upload(restLength0, stream_);  // once: l_b0 does not change
+  if (n) {
+    if (g.particleDouble)
+      pushRadiiKernel<<<cuda::blocksFor(n, kThreads), kThreads, 0, stream_>>>(radius_.data(),
+                                                                             static_cast<double*>(g.radius), n);
+    else
+      pushRadiiKernel<<<cuda::blocksFor(n, kThreads), kThreads, 0, stream_>>>(radius_.data(),
+                                                                             static_cast<float*>(g.radius), n);
+    PBPM_CUDA_LAUNCHED();
+  }
+  if (m) {
+    const double *r = bondRadius_.data(), *l = bondLength_.data(), *l0 = bondLength0_.data(), *r0 = restLength0_.data();
+    if (g.particleDouble && g.bondDouble) launchPushBonds<double, double>(g, r, l, l0, r0, m, stream_);
+    else if (g.particleDouble) launchPushBonds<double, float>(g, r, l, l0, r0, m, stream_);
+    else if (g.bondDouble) launchPushBonds<float, double>(g, r, l, l0, r0, m, stream_);
+    else launchPushBonds<float, float>(g, r, l, l0, r0, m, stream_);
+  }
+  PBPM_CUDA_CHECK(cudaStreamSynchronize(stream_));  // the mechanics' stream reads them next
+}
+
+void CudaTransport::markCharOnset() {
+  const std::uint32_t n = static_cast<std::uint32_t>(s_.size());
+  if (!n) return;
+  charOnsetKernel<<<cuda::blocksFor(n, kThreads), kThreads, 0, stream_>>>(moisture_.data(), biomass_.data(),
+                                                                         charMass_.data(), charOnset_.data(), s_.time, n);
+  PBPM_CUDA_LAUNCHED();
+  hostCurrent_ = particlesCurrent_ = false;
 }
 
 double CudaTransport::step(double dt) {
-  hostCurrent_ = false;  // from the first launch on (a failed launch must not leave the host "current")
+  hostCurrent_ = particlesCurrent_ = false;  // from the first launch on (a failed launch must not leave the host "current")
   const std::uint32_t n = static_cast<std::uint32_t>(s_.size()), m = static_cast<std::uint32_t>(s_.bonds());
   const unsigned particleBlocks = cuda::blocksFor(n, kThreads), bondBlocks = cuda::blocksFor(m, kThreads);
   const ParticleView p = particles();
@@ -389,6 +510,24 @@ double CudaTransport::step(double dt) {
 void CudaTransport::syncToHost() {
   if (hostCurrent_) return;  // nothing ran on the device since the last upload or download
   TransportState& s = s_;
+  downloadParticles();
+  bondRadius_.download(s.bondRadius, stream_);
+  bondLength_.download(s.bondLength, stream_);
+  if (devicePulled_) {
+    if (mechanics_) position_.download(s.position, stream_);
+    intact_.download(s.bondIntact, stream_);
+    devicePulled_ = false;
+  }
+  hostCurrent_ = true;
+}
+
+void CudaTransport::syncParticlesToHost() {
+  if (!hostCurrent_) downloadParticles();
+}
+
+void CudaTransport::downloadParticles() {
+  if (particlesCurrent_) return;
+  TransportState& s = s_;
   temperature_[cur_].download(s.temperature, stream_);
   moisture_.download(s.moisture, stream_);
   biomass_.download(s.biomass, stream_);
@@ -396,8 +535,7 @@ void CudaTransport::syncToHost() {
   porosity_.download(s.porosity, stream_);
   radius_.download(s.radius, stream_);
   externalArea_.download(s.externalArea, stream_);
-  bondRadius_.download(s.bondRadius, stream_);
-  bondLength_.download(s.bondLength, stream_);
+  charOnset_.download(s.charOnset, stream_);
   std::vector<double> balances;
   balances_.download(balances, stream_);
   s.heatIn = balances[kHeatIn];
@@ -406,7 +544,7 @@ void CudaTransport::syncToHost() {
   s.reaction = balances[kReaction];
   s.evaporated = balances[kEvaporated];
   s.volatiles = balances[kVolatiles];
-  hostCurrent_ = true;
+  particlesCurrent_ = true;
 }
 
 }  // namespace

@@ -8,14 +8,18 @@
 // within ~1e-15 relative of the CPU's sums). One host synchronisation per step: the step's limit.
 //
 // Contract: the fields live on the device; syncToHost() downloads what the steps write
-// (temperature, moisture, biomass, charMass, porosity, radius, externalArea, bondRadius,
+// (temperature, moisture, biomass, charMass, porosity, radius, externalArea, charOnset, bondRadius,
 // bondLength, the balances). stateChanged() after syncToHost() (no step in between) uploads the
 // whole host state: download, edit anything, stateChanged(). stateChanged() after a step without a
 // download uploads only the fields no step writes (positions when scene.thermal.mechanics is on,
 // bondIntact, area0 and the other t = 0 references), since the host's copies of the others are
 // stale. inputsChanged() uploads the positions and bondIntact only: what the coupled driver
 // (solver/io/coupled.cpp) passes every transport step; syncToHost() does nothing while the host
-// copy is current (no step since the last upload or download).
+// copy is current (no step since the last upload or download). Beside the CUDA mechanics the
+// driver passes them on the device instead (pullGeometry: the host's positions and bondIntact stale
+// until syncToHost(), which downloads them too; stateChanged() then leaves them as they are) and
+// takes the shrunk geometry back there (pushGeometry). markCharOnset() runs on the device;
+// syncParticlesToHost() downloads the particle fields, charOnset and the balances only.
 // state.time and state.step are kept on the host every step.
 #include <memory>
 

@@ -4,8 +4,12 @@
 // current positions and intact bonds; with shrinkage its radii, bond radii (Eq. 37) and rest
 // lengths (Eq. 36: l_b = l_b0 s) go into the mechanics, which responds (bonds break by Eq. 5 and
 // stop conducting). External areas are re-detected (Sect. 2.5.2) through the injected provider
-// every N newly broken bonds and/or every interval of simulated time.
+// every N newly broken bonds and/or every interval of simulated time; with
+// thermal.surface_update_lag = L > 0 the detection runs on a background thread while the run goes
+// on and takes effect L transport steps after its trigger (the same step on every run and restart:
+// the driver waits for the thread then, and a checkpoint in between stores the pending areas).
 #include <cstdint>
+#include <future>
 #include <memory>
 #include <optional>
 #include <string>
@@ -34,6 +38,9 @@ public:
   void appendRow(std::vector<double>& row);
   std::vector<FieldRef> snapshotFields();  // TransportSnapshotFields + char_onset_time
   const TransportState* state();  // synced, for the checkpoint
+  // The particle fields (temperature, species masses, porosity, radius, areas, char onset) and the
+  // balances synced; the bond fields and the positions may be stale (CUDA).
+  const TransportState& particles();
   bool conversionDone(double fraction);  // biomass below fraction of the initial, no moisture left
   // Biomass left / initial at the last conversionDone() (1 before the first): the progress of a
   // run that stops at the conversion criterion.
@@ -43,12 +50,33 @@ public:
   double limit() const { return limit_.dt; }
   std::uint64_t substeps() const { return substeps_; }
   std::uint64_t surfaceUpdates() const { return surfaceUpdates_; }
+  // Wall seconds the run spent on surface updates (with a lag: what the run waited for, not the
+  // background detection's own time).
   double surfaceSeconds() const { return surfaceSeconds_; }
+  // Transport steps run as sub-steps because the local limit fell below dt (splitFor).
+  std::uint64_t splitSteps() const { return splitSteps_; }
   const TransportState& raw() const { return st_; }
 
 private:
   void shrinkMechanics(Simulation<T>& sim);
+  double runTransport(std::uint64_t split, double h);  // split steps of h; the smallest limit seen
+  // 1 for a limit at or above dt; else the sub-steps that bring each to thermal.dt_fraction_of_limit
+  // of it. A step that ran above its limit is undone and redone split (when undoable: after a
+  // surface update, or with the last limit within 10 % of dt), and the following ones until the
+  // limit is 10 % above dt again (st_.subSteps, checkpointed).
+  std::uint64_t splitFor(double limit) const;
+  // The areas changed since the last transport step (a surface update applied): the next step is
+  // undoable. Derived from the state (the same after a restart).
+  bool areasJustChanged() const;
+  // When a lagged update triggered at st_.surfaceTime takes effect: the first transport step at
+  // or after surfaceUpdateLag steps later.
+  double lagDue() const;
+  void markTriggered(const Simulation<T>& sim);  // an update's trigger: the counters of the next one
   void updateSurface(Simulation<T>& sim);
+  void startSurface(Simulation<T>& sim);  // a lagged update: the detection on a background thread
+  void collectSurface();                   // its areas into st_.pendingArea0 (waits for the thread)
+  void applySurface();                     // st_.pendingArea0 into the transport
+  bool surfacePending() const { return job_.valid() || !st_.pendingArea0.empty(); }
 
   const Scene& scene_;
   TransportState st_;
@@ -63,7 +91,11 @@ private:
   std::uint64_t surfaceUpdates_ = 0;
   std::uint64_t brokenTrigger_ = 0;  // newly broken bonds that trigger a surface update (0: off)
   double surfaceSeconds_ = 0;
+  std::uint64_t splitSteps_ = 0;
+  TransportState undo_;  // the step-written fields before an undoable step
   TransportSnapshotFields fields_;
+  std::vector<double> jobRadius_;  // the radii the pending detection saw
+  std::future<std::vector<double>> job_;  // last: joined before the provider it calls is destroyed
 };
 
 }  // namespace pbpm

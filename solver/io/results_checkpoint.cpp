@@ -38,7 +38,9 @@ std::string checkpointChecksum(const State<double>& s, const TransportState* t) 
   for (const auto& w : s.walls.plane) one(w.point), one(w.normal), one(w.velocity);
   add(s.walls.material), add(s.wallShear), add(s.contacts.pair), add(s.contacts.shear);
   if (t) {
-    forEachTransportScalarMember([&](const char*, auto member) { one(t->*member); });
+    forEachTransportScalarMember([&](const char*, auto member, bool optional) {
+      if (!optional || t->*member != 0) one(t->*member);
+    });
     forEachTransportFieldMember([&](const char*, const char*, auto member, FieldOn, bool) { add(t->*member); });
   }
   return h.hex();
@@ -146,11 +148,12 @@ void ResultsWriter::checkpoint(const State<double>& s, const RunLog& log, const 
   put(cg, "shear", s.contacts.shear, "m");
   if (t) {
     Hid tg = group(c, "transport");
-    forEachTransportScalarMember([&](const char* name, auto member) {
+    forEachTransportScalarMember([&](const char* name, auto member, bool) {
       scalarAttr<std::decay_t<decltype(t->*member)>>(tg, name, t->*member);
     });
     forEachTransportFieldMember([&](const char* name, const char* unit, auto member, FieldOn, bool optional) {
       if (!(optional && (t->*member).empty())) put(tg, name, t->*member, unit);
+      else if (H5Lexists(tg, name, H5P_DEFAULT) > 0) H5Ldelete(tg, name, H5P_DEFAULT);  // the slot's earlier one
     });
   } else if (H5Lexists(c, "transport", H5P_DEFAULT) > 0) {
     H5Ldelete(c, "transport", H5P_DEFAULT);
@@ -274,7 +277,8 @@ Checkpoint readCheckpoint(const std::string& path) {
   if (r.exists(C + "/transport")) {
     const std::string T = C + "/transport";
     TransportState t;
-    forEachTransportScalarMember([&](const char* name, auto member) {
+    forEachTransportScalarMember([&](const char* name, auto member, bool optional) {
+      if (optional && H5Aexists_by_name(f, T.c_str(), name, H5P_DEFAULT) <= 0) return;  // an older file: 0
       t.*member = r.attr<std::decay_t<decltype(t.*member)>>(T, name);
     });
     forEachTransportFieldMember([&](const char* name, const char*, auto member, FieldOn on, bool optional) {

@@ -63,7 +63,7 @@ Fragments fragmentsOf(const Simulation<T>& sim, CoupledTransport<T>* coupled) {
   const ParticleArrays<T>& p = s.particles;
   std::vector<double> mass(p.size());
   if (coupled) {
-    const TransportState& t = *coupled->state();
+    const TransportState& t = coupled->particles();
     for (std::size_t k = 0; k < p.size(); ++k) mass[k] = t.moisture[k] + t.biomass[k] + t.charMass[k];
   } else {
     for (std::size_t k = 0; k < p.size(); ++k) mass[k] = double(p.mass[k]);
@@ -118,7 +118,7 @@ inline double significantContactForce(const RunConfig& cfg) {
 template <class T>
 void record(HistoryTable& h, Simulation<T>& sim, bool elastic, CoupledTransport<T>* coupled, double significant,
             ContactForceCache& contacts) {
-  sim.syncToHost();
+  sim.syncForRecord();  // all a row reads: not the bond loads
   const StepStats& st = sim.lastStep();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const Energies e = elastic ? sim.energies() : Energies{nan, nan, nan, nan};
@@ -216,7 +216,11 @@ std::string RunSummary::summaryText() const {
     o << "  transport every " << fmt("%.0f", transportDt / dt) << " steps (dt " << fmt("%.4g", transportDt) << " s, limit "
       << fmt("%.4g", transportLimit) << " s): mass ratio " << fmt("%.6g", massRatio) << ", energy residual "
       << fmt("%.3g", energyResidual) << " of the heat in " << fmt("%.6g", heatIn) << " J; " << surfaceUpdates
-      << " surface updates (" << fmt("%.2f", surfaceSeconds) << " s)\n"
+      << " surface updates (" << fmt("%.2f", surfaceSeconds) << " s)";
+  if (transportDt > 0 && transportSplitSteps > 0)
+    o << "; " << transportSplitSteps << " transport steps in sub-steps (the local limit fell below the step)";
+  if (transportDt > 0)
+    o << "\n"
       << "  breakages within 0.5 s after their bond's char onset (X_C >= 0.1): " << breakagesWithinHalfSecondOfCharOnset
       << " of " << breakagesByLoad << ", before any onset: " << breakagesBeforeCharOnset << "\n";
   if (!std::isfinite(energyStart) || !std::isfinite(energyEnd)) {
@@ -428,6 +432,7 @@ RunSummary runWith(const RunOptions& opt, const RunConfig& cfg, std::optional<Ch
     sum.breakagesByLoad = o.breakages;
     sum.surfaceUpdates = ct->surfaceUpdates();
     sum.surfaceSeconds = ct->surfaceSeconds();
+    sum.transportSplitSteps = ct->splitSteps();
   }
   sum.stopReason = reason;
   sum.backend = sim.backendName();

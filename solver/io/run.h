@@ -46,6 +46,7 @@ struct RunSummary {
   // ratio and the energy balance residual (heat in - sensible - latent - reaction) / heat in.
   bool transport = false;
   double transportDt = 0, transportLimit = 0, massRatio = 1, heatIn = 0, energyResidual = 0;
+  std::uint64_t transportSplitSteps = 0;  // transport steps run in sub-steps (the limit fell below dt)
   std::uint64_t surfaceUpdates = 0;  // coupled runs: external-area re-detections and their wall time
   double surfaceSeconds = 0;
   // Where the wall time went: neighbour-list builds (contacts on), seconds in the mechanical steps

@@ -80,7 +80,7 @@ void restoreTransport(TransportState& st, const TransportState& saved, const std
                      std::to_string(st.bonds()));
   // every field and scalar a checkpoint carries (solver/conversion/transport_fields.h)
   forEachTransportFieldMember([&](const char*, const char*, auto member, FieldOn, bool) { st.*member = saved.*member; });
-  forEachTransportScalarMember([&](const char*, auto member) { st.*member = saved.*member; });
+  forEachTransportScalarMember([&](const char*, auto member, bool) { st.*member = saved.*member; });
   if (st.charOnset.empty()) st.charOnset.assign(st.size(), -1.0);  // a file from before char_onset_time
 }
 

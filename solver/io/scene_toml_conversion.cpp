@@ -67,6 +67,7 @@ void readConversion(Reader& top, RunConfig& c) {
   if (t.surfaceUpdateBrokenBonds && t.surfaceUpdateBrokenFraction > 0)
     r.failText("surface_update_broken_fraction", "give surface_update_broken_bonds or surface_update_broken_fraction, not both");
   t.surfaceUpdateInterval = r.number("surface_update_interval", 0.0, kNonNegative);
+  t.surfaceUpdateLag = r.count("surface_update_lag", 0, 0);
   t.surfaceVoxelSize = r.number("surface_voxel_size", t.surfaceVoxelSize, kPositive);
   t.surfaceProbeDiameter = r.number("surface_probe_diameter", t.surfaceProbeDiameter, kPositive);
   if ((t.surfaceUpdateBrokenBonds || t.surfaceUpdateBrokenFraction > 0 || t.surfaceUpdateInterval > 0) && !t.mechanics)
@@ -76,8 +77,8 @@ void readConversion(Reader& top, RunConfig& c) {
   r.finish({"dt", "dt_fraction_of_limit", "allow_above_limit", "initial_temperature", "moisture_fraction",
             "bed_temperature", "convection", "radiation", "surface_emissivity", "particle_emissivity", "back_scatter",
             "bed_emissivity", "heat_capacity", "moisture_heat_capacity", "biomass_conductivity", "char_conductivity",
-            "external_area", "external_area_total", "surface_update_broken_bonds", "surface_update_broken_fraction", "surface_update_interval", "surface_voxel_size",
-            "surface_probe_diameter"});
+            "external_area", "external_area_total", "surface_update_broken_bonds", "surface_update_broken_fraction", "surface_update_interval", "surface_update_lag",
+            "surface_voxel_size", "surface_probe_diameter"});
   if (ch) {
     Reader q(*ch, "chemistry", top.where());
     L.drying.vaporizationTemperature = q.number("vaporization_temperature", L.drying.vaporizationTemperature, kPositive);

@@ -80,6 +80,7 @@ std::string resolvedSceneToml(const RunConfig& c) {
       << "\nsurface_update_broken_bonds = " << t.surfaceUpdateBrokenBonds
       << "\nsurface_update_broken_fraction = " << num(t.surfaceUpdateBrokenFraction)
       << "\nsurface_update_interval = " << num(t.surfaceUpdateInterval)
+      << "\nsurface_update_lag = " << t.surfaceUpdateLag
       << "\nsurface_voxel_size = " << num(t.surfaceVoxelSize)
       << "\nsurface_probe_diameter = " << num(t.surfaceProbeDiameter) << "\n";
     if (t.chemistry) {

@@ -1,4 +1,24 @@
 # End-to-end runs of the programs on small data, and their bad-input behaviour.
+
+# The scripts' python3 reads results files (numpy, h5py: Debian's, scripts/install-deps.sh). A
+# python3 earlier on PATH (pyenv, a virtualenv) may lack them: the tests run with the first python3
+# that imports both on the PATH at configure time, /usr/bin's first.
+set(PELLETBPM_TEST_PYTHON_DIR "")
+foreach(py /usr/bin/python3 python3)
+  find_program(_pbpm_py NAMES ${py} NO_CACHE)
+  if(_pbpm_py)
+    execute_process(COMMAND ${_pbpm_py} -c "import numpy, h5py" RESULT_VARIABLE _pbpm_py_rc OUTPUT_QUIET ERROR_QUIET)
+    if(_pbpm_py_rc EQUAL 0)
+      get_filename_component(PELLETBPM_TEST_PYTHON_DIR ${_pbpm_py} DIRECTORY)
+      break()
+    endif()
+  endif()
+  unset(_pbpm_py)
+endforeach()
+if(NOT PELLETBPM_TEST_PYTHON_DIR)
+  message(WARNING "PelletBPM: no python3 with numpy and h5py found (scripts/install-deps.sh installs them); "
+                  "the end-to-end tests that read results files will fail")
+endif()
 if(TARGET ct2bpm)
   add_test(NAME Apps.ct2bpm_pipeline
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ct2bpm_pipeline.sh $<TARGET_FILE:ct2bpm>
@@ -68,4 +88,12 @@ if(TARGET porecompare AND TARGET bpm-run)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/full_disk.sh $<TARGET_FILE:ct2bpm> $<TARGET_FILE:bpm-run>
                    $<TARGET_FILE:porecompare> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/full_disk)
   set_tests_properties(Apps.full_disk PROPERTIES LABELS apps TIMEOUT 300)
+endif()
+
+# Every test here finds that python3 first.
+if(PELLETBPM_TEST_PYTHON_DIR)
+  get_property(_pbpm_app_tests DIRECTORY PROPERTY TESTS)
+  if(_pbpm_app_tests)
+    set_property(TEST ${_pbpm_app_tests} APPEND PROPERTY ENVIRONMENT "PATH=${PELLETBPM_TEST_PYTHON_DIR}:$ENV{PATH}")
+  endif()
 endif()

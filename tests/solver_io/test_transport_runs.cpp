@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "crushed_block.h"
 #include "results_read.h"
 #include "scratch_dir.h"
 #include "solver/io/results_h5.h"
@@ -253,6 +254,25 @@ TEST(TransportRun, CoupledBlockShrinksUnderItsBondsAndRestartsBitwise) {
   const RunSummary c = run(text, "coupled-c", "coupled-b");
   EXPECT_EQ(c.totalSteps, a.totalSteps);
   expectSameTransport("coupled-a", "coupled-c");
+}
+
+// The Verlet skin is a speed setting only: a pair inside the list but not touching adds exact
+// zeros and keeps no spring, and the list is rebuilt before any pair outside it can touch, so a
+// coupled run that shrinks, breaks bonds and presses platens is the same bit for bit with the
+// default skin (0.1 x the mean radius) and one five times wider, with fewer neighbour builds.
+TEST(TransportRun, TheVerletSkinChangesTheNeighbourBuildsAndNothingElse) {
+  const RunSummary a = run(test::kCrushedBlock, "skin-default");
+  const RunSummary b = run(std::string(test::kCrushedBlock) + "[contact]\nskin = 65e-6\n", "skin-wide");
+  std::printf("crushed block: %llu steps, %llu of %llu bonds broken, mass ratio %.4f; neighbour builds %llu with the "
+              "default skin, %llu with 65 um\n",
+              static_cast<unsigned long long>(a.totalSteps), static_cast<unsigned long long>(a.brokenBonds),
+              static_cast<unsigned long long>(a.bonds), a.massRatio, static_cast<unsigned long long>(a.neighbourBuilds),
+              static_cast<unsigned long long>(b.neighbourBuilds));
+  EXPECT_GT(a.brokenBonds, 0u);
+  EXPECT_LT(a.massRatio, 0.5);
+  EXPECT_LT(b.neighbourBuilds, a.neighbourBuilds);
+  EXPECT_EQ(a.brokenBonds, b.brokenBonds);
+  expectSameTransport("skin-default", "skin-wide");
 }
 
 }  // namespace
