@@ -19,10 +19,10 @@ if(PELLETBPM_IMAGING)
               normalize.cpp pipeline.cpp build_config.cpp)
   target_link_libraries(pbpm_structure_gen PUBLIC pbpm_structure_io pelletbpm_imaging
                         PRIVATE tomlplusplus::tomlplusplus)
-  # ct2bpm (apps/) and bench_build (bench/) are created after this directory; link them once the
+  # ct2bpm (apps/), bench_build and bench_packing (bench/) are created after this directory; link them once the
   # top-level CMakeLists.txt is done. (Moving these lines into apps/ and bench/ would do as well.)
   function(pbpm_link_structure_gen)
-    foreach(t ct2bpm bench_build)
+    foreach(t ct2bpm bench_build bench_packing)
       if(TARGET ${t})
         target_link_libraries(${t} PRIVATE pbpm_structure_gen)
       endif()

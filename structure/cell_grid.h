@@ -86,6 +86,9 @@ public:
         }
   }
 
+  // The particles in cell order (z, then y, then x), ascending index within a cell.
+  const std::vector<std::uint32_t>& order() const { return items_; }
+
 private:
   std::array<double, 3> lo_{0, 0, 0}, span_{0, 0, 0};
   std::array<int, 3> dims_{1, 1, 1};

@@ -25,35 +25,53 @@ std::string fmt(const char* f, double v) {
   return b;
 }
 
-// Trilinear interpolation on a node grid; x is clamped into the grid box first.
-double trilinear(const GridGeometry& g, const std::vector<float>& sd, const double x[3], double grad[3]) {
-  double w[3];
+// Where x falls on a node grid: its cell (x clamped into the grid box first), the weights in it,
+// and the way out of the box if x lies beyond it.
+// The grid's node values, clamped to the grid (trilinear()'s last cell reads its last node twice).
+struct GridNodes {
+  const GridGeometry& g;
+  const float* sd;
+  double operator()(int i, int j, int k) const {
+    i = std::min(i, g.dims[0] - 1);
+    j = std::min(j, g.dims[1] - 1);
+    k = std::min(k, g.dims[2] - 1);
+    return double(sd[g.index(i, j, k)]);
+  }
+};
+
+struct GridCell {
   int i0[3];
+  double w[3];
   double outside2 = 0;
   double dOut[3] = {0, 0, 0};
+};
+GridCell locate(const GridGeometry& g, const double x[3]) {
+  GridCell q;
   for (int a = 0; a < 3; ++a) {
     const double hi = double(g.dims[a] - 1);
     double u = (x[a] - g.origin[a]) / g.voxel_size;
     if (u < 0 || u > hi) {
       const double c = std::clamp(u, 0.0, hi);
-      dOut[a] = (u - c) * g.voxel_size;
-      outside2 += dOut[a] * dOut[a];
+      q.dOut[a] = (u - c) * g.voxel_size;
+      q.outside2 += q.dOut[a] * q.dOut[a];
       u = c;
     }
-    i0[a] = std::min(int(std::floor(u)), std::max(g.dims[a] - 2, 0));
-    w[a] = u - i0[a];
+    q.i0[a] = std::min(int(std::floor(u)), std::max(g.dims[a] - 2, 0));
+    q.w[a] = u - q.i0[a];
   }
-  auto at = [&](int i, int j, int k) {
-    i = std::min(i, g.dims[0] - 1);
-    j = std::min(j, g.dims[1] - 1);
-    k = std::min(k, g.dims[2] - 1);
-    return double(sd[g.index(i, j, k)]);
-  };
+  return q;
+}
+
+// Trilinear interpolation in cell q; at(i, j, k) gives the node values (the grid's, or a
+// HullPatch's copy of them: the same values, so the same bits).
+template <class At>
+double trilinear(const GridGeometry& g, const GridCell& q, At&& at, double grad[3]) {
+  const int* i0 = q.i0;
   double c[2][2][2];
   for (int dk = 0; dk < 2; ++dk)
     for (int dj = 0; dj < 2; ++dj)
       for (int di = 0; di < 2; ++di) c[dk][dj][di] = at(i0[0] + di, i0[1] + dj, i0[2] + dk);
-  const double wx = w[0], wy = w[1], wz = w[2];
+  const double wx = q.w[0], wy = q.w[1], wz = q.w[2];
   double c00 = c[0][0][0] * (1 - wx) + c[0][0][1] * wx, c01 = c[0][1][0] * (1 - wx) + c[0][1][1] * wx;
   double c10 = c[1][0][0] * (1 - wx) + c[1][0][1] * wx, c11 = c[1][1][0] * (1 - wx) + c[1][1][1] * wx;
   const double c0 = c00 * (1 - wy) + c01 * wy, c1 = c10 * (1 - wy) + c11 * wy;
@@ -66,12 +84,12 @@ double trilinear(const GridGeometry& g, const std::vector<float>& sd, const doub
     grad[1] = ((c01 - c00) * (1 - wz) + (c11 - c10) * wz) / h;
     grad[2] = (c1 - c0) / h;
   }
-  if (outside2 > 0) {
+  if (q.outside2 > 0) {
     // beyond the (padded, all-outside) grid: continue the distance by the way out of the box
-    const double o = std::sqrt(outside2);
+    const double o = std::sqrt(q.outside2);
     val = std::min(val, 0.0) - o;
     if (grad)
-      for (int a = 0; a < 3; ++a) grad[a] = -dOut[a] / o;
+      for (int a = 0; a < 3; ++a) grad[a] = -q.dOut[a] / o;
   }
   return val;
 }
@@ -130,7 +148,7 @@ void validate(const HullParams& p) {
 }
 
 double Hull::distance(const double x[3], double grad[3]) const {
-  if (kind_ == Kind::Grid) return trilinear(grid_, sd_, x, grad);
+  if (kind_ == Kind::Grid) return trilinear(grid_, locate(grid_, x), GridNodes{grid_, sd_.data()}, grad);
   const double dx = x[0] - centre_[0], dy = x[1] - centre_[1], dz = x[2] - centre_[2];
   const double rho = std::sqrt(dx * dx + dy * dy);
   const double dr = radius_ - rho, da = halfLength_ - std::abs(dz);
@@ -152,6 +170,45 @@ double Hull::distance(const double x[3], double grad[3]) const {
     grad[0] = -rx * qr / q, grad[1] = -ry * qr / q, grad[2] = -sz * qa / q;
   }
   return -q;
+}
+
+void Hull::makePatch(const double x[3], HullPatch& p) const {
+  if (kind_ != Kind::Grid) return;
+  const GridCell q = locate(grid_, x);
+  const GridNodes at{grid_, sd_.data()};
+  for (int a = 0; a < 3; ++a) p.i0[a] = std::max(q.i0[a] - 1, 0);
+  for (int k = 0; k < HullPatch::kNodes; ++k)
+    for (int j = 0; j < HullPatch::kNodes; ++j)
+      for (int i = 0; i < HullPatch::kNodes; ++i)
+        p.v[i + HullPatch::kNodes * (j + HullPatch::kNodes * k)] = float(at(p.i0[0] + i, p.i0[1] + j, p.i0[2] + k));
+}
+
+double Hull::distance(const HullPatch& p, const double x[3], double grad[3]) const {
+  if (kind_ != Kind::Grid) return distance(x, grad);
+  const GridCell q = locate(grid_, x);
+  for (int a = 0; a < 3; ++a)
+    if (q.i0[a] < p.i0[a] || q.i0[a] + 1 >= p.i0[a] + HullPatch::kNodes)
+      return trilinear(grid_, q, GridNodes{grid_, sd_.data()}, grad);  // moved beyond the patch
+  constexpr int N = HullPatch::kNodes;
+  return trilinear(grid_, q, [&](int i, int j, int k) {
+    return double(p.v[(i - p.i0[0]) + N * ((j - p.i0[1]) + N * (k - p.i0[2]))]);
+  }, grad);
+}
+
+double Hull::lowerBound(const double x[3]) const {
+  if (kind_ != Kind::Grid) return distance(x);
+  const GridGeometry& g = grid_;
+  int b[3];
+  for (int a = 0; a < 3; ++a) {
+    // the cell trilinear() interpolates in (the same expression), unless x is outside the grid
+    const double u = (x[a] - g.origin[a]) / g.voxel_size;
+    if (!(u >= 0 && u <= double(g.dims[a] - 1))) return -std::numeric_limits<double>::infinity();
+    b[a] = std::min(int(std::floor(u)), std::max(g.dims[a] - 2, 0)) / kBlock;
+  }
+  // The interpolant is a convex combination of its corners; its rounding (~1e-16 of mm-sized
+  // values) stays far below the margin.
+  const double m = blockMin_[std::size_t(b[0]) + std::size_t(blocks_[0]) * (b[1] + std::size_t(blocks_[1]) * b[2])];
+  return m - 1e-12;
 }
 
 std::string Hull::describe() const {
@@ -240,6 +297,21 @@ Hull Hull::make(const BitMask& solid, const HullParams& p, Progress* progress) {
 void Hull::finishGrid() {
   const GridGeometry& g = grid_;
   const double h = g.voxel_size;
+  // lowerBound's table: block (I, J, K) holds cells kBlock * (I, J, K) ..., whose corners are the
+  // nodes up to kBlock * (I, J, K) + kBlock (clamped to the grid, as trilinear() clamps them)
+  for (int a = 0; a < 3; ++a) blocks_[a] = std::max(g.dims[a] - 2, 0) / kBlock + 1;
+  blockMin_.assign(std::size_t(blocks_[0]) * blocks_[1] * blocks_[2], std::numeric_limits<float>::infinity());
+  tbb::parallel_for(0, blocks_[2], [&](int K) {
+    for (int J = 0; J < blocks_[1]; ++J)
+      for (int I = 0; I < blocks_[0]; ++I) {
+        float m = std::numeric_limits<float>::infinity();
+        for (int k = K * kBlock; k <= std::min(K * kBlock + kBlock, g.dims[2] - 1); ++k)
+          for (int j = J * kBlock; j <= std::min(J * kBlock + kBlock, g.dims[1] - 1); ++j)
+            for (int i = I * kBlock; i <= std::min(I * kBlock + kBlock, g.dims[0] - 1); ++i)
+              m = std::min(m, sd_[g.index(i, j, k)]);
+        blockMin_[std::size_t(I) + std::size_t(blocks_[0]) * (J + std::size_t(blocks_[1]) * K)] = m;
+      }
+  });
   // volume of {sd > 0}: whole cells where the 8 nodes agree, 4^3 trilinear samples where they differ
   const int nc[3] = {g.dims[0] - 1, g.dims[1] - 1, g.dims[2] - 1};
   std::vector<double> planeVol(std::max(nc[2], 0), 0.0);

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "common/huge_pages.h"
 #include "imaging/bitmask.h"
 #include "imaging/volume.h"
 
@@ -42,11 +43,29 @@ struct HullParams {
 // Throws InputError naming the field for NaN or out-of-range values.
 void validate(const HullParams& p);
 
+// A copy of the 4^3 grid nodes around a point (the packing's near-wall particles each keep one
+// between neighbour-list builds: their distances then read 256 contiguous bytes instead of the
+// whole hull grid at scattered places).
+struct HullPatch {
+  static constexpr int kNodes = 4;
+  int i0[3] = {0, 0, 0};
+  float v[kNodes * kNodes * kNodes];
+};
+
 class Hull {
 public:
   // Signed distance (m) of point x to the hull surface, positive inside. With grad non-null, also
   // its gradient (unit length away from edges; the outward normal is -grad).
   double distance(const double x[3], double grad[3] = nullptr) const;
+  // A lower bound of distance(x), cheap: for a grid hull the smallest node value of the 8^3-cell
+  // block around x (trilinear interpolation never goes below its corners; -inf outside the grid),
+  // for a cylinder the distance itself. The packing skips the distance where the bound says a
+  // particle is far from the wall.
+  double lowerBound(const double x[3]) const;
+  // distance(x, grad) read from a patch made by makePatch near x: the same value bit for bit (a
+  // point that has left the patch's cells is looked up in the grid). A cylinder needs no patch.
+  void makePatch(const double x[3], HullPatch& p) const;
+  double distance(const HullPatch& p, const double x[3], double grad[3] = nullptr) const;
 
   double volume() const { return volume_; }         // m^3 of {distance > 0}
   double maxDistance() const { return maxInside_; }  // largest inscribed-sphere radius (m)
@@ -70,7 +89,10 @@ private:
   std::array<double, 3> centre_{0, 0, 0};
   // grid: node (i,j,k) at origin + (i,j,k) * cell, values in m
   GridGeometry grid_;
-  std::vector<float> sd_;
+  HugeVector<float> sd_;  // huge pages: the packing looks it up at scattered places
+  static constexpr int kBlock = 8;                     // cells per block edge of blockMin_
+  std::array<int, 3> blocks_{0, 0, 0};
+  std::vector<float> blockMin_;  // per block: the smallest node value it interpolates from
   double closing_ = 0;
   int factor_ = 0;
   // derived

@@ -26,74 +26,95 @@ std::string num(double v) {
 }
 
 // Verlet list of pairs: every pair (i < j) closer than `cutoff` at build time, ordered by i and
-// then by CellGrid candidate order (deterministic), plus for every particle the list of its pairs
-// (CSR) so that the per-particle sums of pass B run without atomics. Valid while no particle has
-// moved more than half the skin since the build.
+// then by CellGrid candidate order (deterministic). Pairs are stored by their first particle (CSR
+// `firstStart` over `second`); each particle also lists the pairs where it is `second`
+// (`secondPair`, with the partner in `secondPartner`), in pair order. Pass B then sums a
+// particle's pairs without atomics in the pair order: its `second` pairs (all with a smaller first
+// index, so earlier in the list) and then its own range: the same sums, bit for bit, as one list of
+// both roles in pair order, in 20 B per pair instead of 40. Valid while no particle has moved more
+// than half the skin since the build.
 struct PairList {
   static constexpr std::size_t kBlock = 512;  // fixed work unit: nothing depends on the thread count
-  std::vector<std::uint32_t> first, second;   // pair ends
-  std::vector<std::uint32_t> incStart, inc;   // per particle: pair index * 2 + (particle is `second`)
+  std::vector<std::uint32_t> firstStart, second;
+  std::vector<std::uint32_t> secondStart, secondPair, secondPartner;
   std::vector<double> anchor;
+  std::size_t size() const { return second.size(); }
   void build(const std::vector<double>& x, std::size_t n, double cutoff) {
     const CellGrid grid(x.data(), n, cutoff);
     const double c2 = cutoff * cutoff;
     const std::size_t nb = (n + kBlock - 1) / kBlock;
     std::vector<std::vector<std::uint32_t>> blk(nb);
+    std::vector<std::vector<std::uint32_t>> cnt(nb);
     tbb::parallel_for(std::size_t(0), nb, [&](std::size_t b) {
       auto& out = blk[b];
+      auto& c = cnt[b];
       for (std::size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
         const double* xi = x.data() + 3 * i;
+        const std::size_t before = out.size();
         grid.forEachCandidate(xi, [&](std::uint32_t j) {
           if (j <= i) return;
           const double* xj = x.data() + 3 * std::size_t(j);
           const double dx = xi[0] - xj[0], dy = xi[1] - xj[1], dz = xi[2] - xj[2];
-          if (dx * dx + dy * dy + dz * dz < c2) {
-            out.push_back(std::uint32_t(i));
-            out.push_back(j);
-          }
+          if (dx * dx + dy * dy + dz * dz < c2) out.push_back(j);
         });
+        c.push_back(std::uint32_t(out.size() - before));
       }
     });
-    first.clear();
+    firstStart.assign(n + 1, 0);
     second.clear();
-    for (const auto& v : blk)
-      for (std::size_t q = 0; q < v.size(); q += 2) {
-        first.push_back(v[q]);
-        second.push_back(v[q + 1]);
+    for (std::size_t b = 0; b < nb; ++b) {
+      second.insert(second.end(), blk[b].begin(), blk[b].end());
+      for (std::size_t k = 0; k < cnt[b].size(); ++k) firstStart[b * kBlock + k + 1] = cnt[b][k];
+    }
+    for (std::size_t i = 0; i < n; ++i) firstStart[i + 1] += firstStart[i];
+    secondStart.assign(n + 1, 0);
+    for (std::uint32_t j : second) ++secondStart[j + 1];
+    for (std::size_t i = 0; i < n; ++i) secondStart[i + 1] += secondStart[i];
+    secondPair.resize(second.size());
+    secondPartner.resize(second.size());
+    std::vector<std::uint32_t> fill(secondStart.begin(), secondStart.end() - 1);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t p = firstStart[i]; p < firstStart[i + 1]; ++p) {
+        const std::uint32_t k = fill[second[p]]++;
+        secondPair[k] = p;
+        secondPartner[k] = std::uint32_t(i);
       }
-    incStart.assign(n + 1, 0);
-    for (std::size_t p = 0; p < first.size(); ++p) {
-      ++incStart[first[p] + 1];
-      ++incStart[second[p] + 1];
-    }
-    for (std::size_t i = 0; i < n; ++i) incStart[i + 1] += incStart[i];
-    inc.resize(incStart[n]);
-    std::vector<std::uint32_t> fill(incStart.begin(), incStart.end() - 1);
-    for (std::size_t p = 0; p < first.size(); ++p) {
-      inc[fill[first[p]]++] = std::uint32_t(2 * p);
-      inc[fill[second[p]]++] = std::uint32_t(2 * p + 1);
-    }
     anchor = x;
   }
-  // Marks the particles that may touch the wall before the next build (distance < limit).
-  std::vector<std::uint8_t> nearWall;
+  // Marks the particles that may touch the wall before the next build (distance < limit) and
+  // gives each a copy of the hull grid around it (wallSlot: its patch, kFar for the others).
+  static constexpr std::uint32_t kFar = ~std::uint32_t(0);
+  std::vector<std::uint32_t> wallSlot;
+  std::vector<HullPatch> patch;
   void markWall(const Hull& hull, const std::vector<double>& x, std::size_t n, double limit) {
-    nearWall.assign(n, 0);
-    tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) { nearWall[i] = hull.distance(x.data() + 3 * i) < limit; });
+    wallSlot.assign(n, kFar);
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+      const double* xi = x.data() + 3 * i;
+      // the bound first: most particles are far from the wall (the same marks, fewer lookups)
+      if (hull.lowerBound(xi) < limit && hull.distance(xi) < limit) wallSlot[i] = 0;
+    });
+    std::uint32_t m = 0;
+    for (std::uint32_t& w : wallSlot)
+      if (w != kFar) w = m++;
+    patch.resize(m);
+    tbb::parallel_for(std::size_t(0), n, [&](std::size_t i) {
+      if (wallSlot[i] != kFar) hull.makePatch(x.data() + 3 * i, patch[wallSlot[i]]);
+    });
   }
 };
 
 // Reorders the particles along the cells of a grid (z, then y, then x; ties by index): neighbours
-// then sit close in memory. The key is a function of the positions only (deterministic).
+// then sit close in memory. The key is a function of the positions only (deterministic): the
+// grid's counting sort is that order.
 void spatialSort(std::vector<double>& x, double cell) {
   const std::size_t n = x.size() / 3;
   const CellGrid grid(x.data(), n, cell);
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> key(n);
-  for (std::size_t i = 0; i < n; ++i) key[i] = {grid.cellIndex(x.data() + 3 * i), std::uint32_t(i)};
-  std::sort(key.begin(), key.end());
+  const std::vector<std::uint32_t>& order = grid.order();
   std::vector<double> y(x.size());
-  for (std::size_t i = 0; i < n; ++i)
-    for (int c = 0; c < 3; ++c) y[3 * i + c] = x[3 * std::size_t(key[i].second) + c];
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i)
+      for (int c = 0; c < 3; ++c) y[3 * i + c] = x[3 * std::size_t(order[i]) + c];
+  });
   x.swap(y);
 }
 
@@ -238,7 +259,9 @@ PackingResult packSpheres(const Hull& hull, const PackingParams& p, std::uint64_
   const double skin = p.skin * d;
   const double eps = p.relaxation;
   PairList pl;
-  std::vector<double> force;  // per pair: the displacement of `first` (second gets minus it)
+  // Per pair: the displacement of `first` is coef * (x_first - x_second), `second` gets minus it;
+  // NaN marks coincident centres (separated along x by a fixed displacement).
+  std::vector<double> coef;
   constexpr std::size_t kPB = 2048, kQB = 512;
   std::vector<PairBlock> pb;
   std::vector<ParticleBlock> qb((n + kQB - 1) / kQB);
@@ -256,33 +279,33 @@ PackingResult packSpheres(const Hull& hull, const PackingParams& p, std::uint64_
       spatialSort(x, d);
       pl.build(x, n, dOut + skin);
       pl.markWall(hull, x, n, 0.5 * dOut + 2 * skin);
-      force.resize(3 * pl.first.size());
-      pb.resize((pl.first.size() + kPB - 1) / kPB);
+      coef.resize(pl.size());
+      pb.resize((pl.size() + kPB - 1) / kPB);
       rebuild = false;
     }
     const double o2 = dOut * dOut;
     // pass A: pair "forces" (displacements) for the nominal diameter, overlap statistics at d
+    const double coincident = -0.5 * eps * dOut;  // the displacement of `first` along x
     tbb::parallel_for(std::size_t(0), pb.size(), [&](std::size_t b) {
       PairBlock s{std::numeric_limits<double>::infinity(), 0, 0, 0};
-      for (std::size_t q = b * kPB; q < std::min(pl.first.size(), (b + 1) * kPB); ++q) {
-        const double* xi = x.data() + 3 * std::size_t(pl.first[q]);
+      const std::size_t q0 = b * kPB, q1 = std::min(pl.size(), (b + 1) * kPB);
+      // the first particle of pair q0: the last whose range starts at or before it
+      std::size_t i = std::size_t(std::upper_bound(pl.firstStart.begin(), pl.firstStart.end(), q0) -
+                                  pl.firstStart.begin()) - 1;
+      for (std::size_t q = q0; q < q1; ++q) {
+        while (q >= pl.firstStart[i + 1]) ++i;
+        const double* xi = x.data() + 3 * i;
         const double* xj = x.data() + 3 * std::size_t(pl.second[q]);
         const double u[3] = {xi[0] - xj[0], xi[1] - xj[1], xi[2] - xj[2]};
         const double r2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
         s.minDist2 = std::min(s.minDist2, r2);
-        double* f = force.data() + 3 * q;
         if (r2 >= o2) {
-          f[0] = f[1] = f[2] = 0;
+          coef[q] = 0;
           continue;
         }
         const double dist = std::sqrt(r2);
-        if (dist > 1e-12 * d) {
-          // each particle of the pair takes half of the overlap with the nominal diameter
-          const double c = 0.5 * eps * (dOut - dist) / dist;
-          for (int a = 0; a < 3; ++a) f[a] = c * u[a];
-        } else {  // coincident centres: separate along x
-          f[0] = -0.5 * eps * dOut, f[1] = f[2] = 0;
-        }
+        // each particle of the pair takes half of the overlap with the nominal diameter
+        coef[q] = dist > 1e-12 * d ? 0.5 * eps * (dOut - dist) / dist : std::numeric_limits<double>::quiet_NaN();
         if (dist < d) {
           s.overlapSum += d - dist;
           s.overlapMax = std::max(s.overlapMax, d - dist);
@@ -291,26 +314,36 @@ PackingResult packSpheres(const Hull& hull, const PackingParams& p, std::uint64_
       }
       pb[b] = s;
     });
-    // pass B: sum each particle's pair displacements in list order, add the wall, move
+    // pass B: sum each particle's pair displacements in pair order (its `second` pairs, then its
+    // own), add the wall, move
     tbb::parallel_for(std::size_t(0), qb.size(), [&](std::size_t b) {
       ParticleBlock s{std::numeric_limits<double>::infinity(), 0, 0};
       for (std::size_t i = b * kQB; i < std::min(n, (b + 1) * kQB); ++i) {
         const double* xi = x.data() + 3 * i;
         double mx = 0, my = 0, mz = 0;
-        for (std::uint32_t q = pl.incStart[i]; q < pl.incStart[i + 1]; ++q) {
-          const std::uint32_t e = pl.inc[q];
-          const double* f = force.data() + 3 * std::size_t(e >> 1);
-          if (e & 1u) {
-            mx -= f[0], my -= f[1], mz -= f[2];
+        for (std::uint32_t k = pl.secondStart[i]; k < pl.secondStart[i + 1]; ++k) {
+          const double c = coef[pl.secondPair[k]];
+          const double* xf = x.data() + 3 * std::size_t(pl.secondPartner[k]);
+          if (c == c) {
+            mx -= c * (xf[0] - xi[0]), my -= c * (xf[1] - xi[1]), mz -= c * (xf[2] - xi[2]);
           } else {
-            mx += f[0], my += f[1], mz += f[2];
+            mx -= coincident;
+          }
+        }
+        for (std::uint32_t q = pl.firstStart[i]; q < pl.firstStart[i + 1]; ++q) {
+          const double c = coef[q];
+          const double* xj = x.data() + 3 * std::size_t(pl.second[q]);
+          if (c == c) {
+            mx += c * (xi[0] - xj[0]), my += c * (xi[1] - xj[1]), mz += c * (xi[2] - xj[2]);
+          } else {
+            mx += coincident;
           }
         }
         // particles farther from the wall than d_out/2 + 2 skin at the list build cannot reach it
         // before the next build: their wall term is zero and their distance is not needed
-        if (pl.nearWall[i]) {
+        if (pl.wallSlot[i] != PairList::kFar) {
           double g[3];
-          const double w = hull.distance(xi, g);
+          const double w = hull.distance(pl.patch[pl.wallSlot[i]], xi, g);
           s.minWall = std::min(s.minWall, w);
           s.wallOverlapMax = std::max(s.wallOverlapMax, r - w);
           if (w < 0.5 * dOut) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -151,4 +152,45 @@ TEST(Hull, RejectsBadInput) {
   EXPECT_THROW(Hull::fromMask(one, p), InputError);
   EXPECT_THROW(Hull::cylinder(-1, 1, {0, 0, 0}), InputError);
   EXPECT_THROW(Hull::cylinder(1, std::nan(""), {0, 0, 0}), InputError);
+}
+
+// The packing's shortcuts on a grid hull: lowerBound never exceeds the distance, and a patch
+// gives the grid's distance and gradient bit for bit, near its point, after a move out of its
+// cells (the grid then answers) and beyond the grid.
+TEST(Hull, LowerBoundAndPatchAgreeWithTheGrid) {
+  const double vs = 12e-6, R = 0.6e-3, L = 1.5e-3;
+  const GridGeometry g = grid(120, 120, 150, vs, {-59.5 * vs, -59.5 * vs, -74.5 * vs});
+  const Hull h = Hull::fromMask(cylinderMask(g, R, L, {0, 0, 0}), HullParams{});
+  const Hull cyl = Hull::cylinder(2 * R, L, {0, 0, 0});
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.1e-3, 1.1e-3), step(-30e-6, 30e-6);
+  int bounded = 0, far = 0;
+  for (int t = 0; t < 20000; ++t) {
+    const double x[3] = {0.7 * u(rng), 0.7 * u(rng), u(rng)};
+    const double dist = h.distance(x);
+    const double lb = h.lowerBound(x);
+    ASSERT_LE(lb, dist) << t;
+    bounded += std::isfinite(lb);
+    far += lb > 100e-6;  // the bound is useful: it clears points well inside
+    EXPECT_EQ(cyl.lowerBound(x), cyl.distance(x));
+    HullPatch p;
+    h.makePatch(x, p);
+    for (int m = 0; m < 4; ++m) {  // the point itself, then moves of up to 2.5 coarse cells
+      double y[3] = {x[0], x[1], x[2]};
+      if (m > 0)
+        for (double& c : y) c += step(rng);
+      double g1[3], g2[3];
+      const double a = h.distance(y, g1), b = h.distance(p, y, g2);
+      ASSERT_EQ(a, b) << t << " " << m;
+      for (int c = 0; c < 3; ++c) ASSERT_EQ(g1[c], g2[c]) << t << " " << m << " " << c;
+    }
+  }
+  EXPECT_GT(bounded, 15000);
+  EXPECT_GT(far, 1000);
+  // beyond the grid: no bound, and the patch still answers as the grid does
+  const double out[3] = {2e-3, 0, 0};
+  EXPECT_EQ(h.lowerBound(out), -std::numeric_limits<double>::infinity());
+  HullPatch p;
+  h.makePatch(out, p);
+  EXPECT_EQ(h.distance(p, out), h.distance(out));
 }
