@@ -294,9 +294,7 @@ void TransportPass::shrink() {
 void markCharOnset(TransportState& st) {
   if (st.charOnset.size() != st.size()) st.charOnset.assign(st.size(), -1.0);
   for (std::size_t k = 0; k < st.size(); ++k) {
-    if (st.charOnset[k] >= 0) continue;
-    const double m = st.moisture[k] + st.biomass[k] + st.charMass[k];
-    if (m > 0 && st.charMass[k] >= kCharOnset * m) st.charOnset[k] = st.time;
+    if (!(st.charOnset[k] >= 0) && charOnsetReached(st.moisture[k], st.biomass[k], st.charMass[k])) st.charOnset[k] = st.time;
   }
 }
 

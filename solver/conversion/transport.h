@@ -19,6 +19,7 @@
 
 #include "solver/backend.h"
 #include "solver/backend_setup.h"
+#include "solver/hd.h"
 #include "solver/scene.h"
 
 namespace pbpm {
@@ -69,6 +70,12 @@ TransportState makeTransportState(const Scene& scene);
 
 // X_C of a "significant change in the char content" (Sect. 3.3: dX_C > 0.1; X_C starts at 0).
 constexpr double kCharOnset = 0.1;
+// Whether a particle with these masses (kg) has reached the char onset (X_C >= kCharOnset): the one
+// test of markCharOnset and of the CUDA transport's kernel.
+PBPM_HD bool charOnsetReached(double moisture, double biomass, double charMass) {
+  const double m = moisture + biomass + charMass;
+  return m > 0 && charMass >= kCharOnset * m;
+}
 
 // Sets charOnset[k] = time for the particles whose X_C reached kCharOnset since the last call.
 void markCharOnset(TransportState& st);

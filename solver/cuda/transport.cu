@@ -184,9 +184,7 @@ __global__ void shrinkBondsKernel(BondView b, const double* radius, const double
 __global__ void charOnsetKernel(const double* moisture, const double* biomass, const double* charMass, double* onset,
                                 double time, std::uint32_t n) {
   const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k >= n || onset[k] >= 0) return;
-  const double m = moisture[k] + biomass[k] + charMass[k];
-  if (m > 0 && charMass[k] >= kCharOnset * m) onset[k] = time;
+  if (k < n && !(onset[k] >= 0) && charOnsetReached(moisture[k], biomass[k], charMass[k])) onset[k] = time;
 }
 
 // The mechanics' positions (Vec3<P>) and bond status into the transport's inputs, as the host path
