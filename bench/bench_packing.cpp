@@ -6,9 +6,9 @@
 //   bench_packing --mask cyl.vdb --radius 80e-6 [--max-iterations N] [--reps R] [--threads T]
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
+#include <tbb/info.h>
 
 #include <cstring>
-#include <memory>
 
 #include "bench/bench_common.h"
 #include "common/cpu_time.h"
@@ -32,12 +32,12 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "packing seed");
   app.add_option("--threads", threads, "worker threads (0 = all)");
   CLI11_PARSE(app, argc, argv);
-  std::unique_ptr<tbb::global_control> gc;
-  if (threads > 0) gc = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
+  if (threads <= 0) threads = tbb::info::default_concurrency();
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
   bench::Json j;
   j.machine();
-  j.num("threads", threads > 0 ? threads : double(std::thread::hardware_concurrency()));
+  j.num("threads", threads);
   j.str("input", mask);
   j.num("radius_m", p.radius);
   const BitMask solid = readMaskVdb(mask, "solid");

@@ -25,8 +25,6 @@ std::string fmt(const char* f, double v) {
   return b;
 }
 
-// Where x falls on a node grid: its cell (x clamped into the grid box first), the weights in it,
-// and the way out of the box if x lies beyond it.
 // The grid's node values, clamped to the grid (trilinear()'s last cell reads its last node twice).
 struct GridNodes {
   const GridGeometry& g;
@@ -39,6 +37,8 @@ struct GridNodes {
   }
 };
 
+// Where x falls on a node grid: its cell (x clamped into the grid box first), the weights in it,
+// and the way out of the box if x lies beyond it.
 struct GridCell {
   int i0[3];
   double w[3];
@@ -197,16 +197,14 @@ double Hull::distance(const HullPatch& p, const double x[3], double grad[3]) con
 
 double Hull::lowerBound(const double x[3]) const {
   if (kind_ != Kind::Grid) return distance(x);
-  const GridGeometry& g = grid_;
-  int b[3];
-  for (int a = 0; a < 3; ++a) {
-    // the cell trilinear() interpolates in (the same expression), unless x is outside the grid
-    const double u = (x[a] - g.origin[a]) / g.voxel_size;
-    if (!(u >= 0 && u <= double(g.dims[a] - 1))) return -std::numeric_limits<double>::infinity();
-    b[a] = std::min(int(std::floor(u)), std::max(g.dims[a] - 2, 0)) / kBlock;
-  }
+  if (!(std::isfinite(x[0]) && std::isfinite(x[1]) && std::isfinite(x[2])))
+    return -std::numeric_limits<double>::infinity();
+  // the cell trilinear() interpolates in, unless x is outside the grid
+  const GridCell q = locate(grid_, x);
+  if (q.outside2 > 0) return -std::numeric_limits<double>::infinity();
   // The interpolant is a convex combination of its corners; its rounding (~1e-16 of mm-sized
   // values) stays far below the margin.
+  const int b[3] = {q.i0[0] / kBlock, q.i0[1] / kBlock, q.i0[2] / kBlock};
   const double m = blockMin_[std::size_t(b[0]) + std::size_t(blocks_[0]) * (b[1] + std::size_t(blocks_[1]) * b[2])];
   return m - 1e-12;
 }
